@@ -1,0 +1,81 @@
+cmake_minimum_required(VERSION 3.25)
+project(cats VERSION 0.1.0 LANGUAGES CXX
+        DESCRIPTION "Cutterhead anti-torque system: plant models, controllers, scenarios")
+
+option(CATS_BUILD_TESTS "Build the GoogleTest suite" ON)
+option(CATS_BUILD_BENCHMARKS "Build the Google Benchmark targets" ON)
+option(CATS_BUILD_EXAMPLES "Build the numbered examples" ON)
+option(CATS_BUILD_APP "Build the cats command-line tool" ON)
+option(CATS_SANITIZE "Build with AddressSanitizer and UBSan" OFF)
+
+if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
+  set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
+endif()
+
+include(GNUInstallDirs)
+include(CMakePackageConfigHelpers)
+
+find_package(Eigen3 3.3 REQUIRED NO_MODULE)
+find_package(Boost 1.74 REQUIRED)
+find_package(tomlplusplus REQUIRED)
+find_package(fmt REQUIRED)
+find_package(nlohmann_json 3 REQUIRED)
+find_package(Threads REQUIRED)
+
+function(cats_warnings target)
+  target_compile_options(${target} PRIVATE -Wall -Wextra -Wpedantic -Wshadow -Wconversion
+                         -Wno-sign-conversion)
+  if(CATS_SANITIZE)
+    target_compile_options(${target} PRIVATE -fsanitize=address,undefined -fno-omit-frame-pointer)
+    target_link_options(${target} PRIVATE -fsanitize=address,undefined)
+  endif()
+endfunction()
+
+file(GLOB_RECURSE CATS_SOURCES CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/src/*.cpp)
+add_library(cats ${CATS_SOURCES})
+add_library(cats::cats ALIAS cats)
+target_compile_features(cats PUBLIC cxx_std_20)
+target_include_directories(cats PUBLIC
+  $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}/include>
+  $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
+target_link_libraries(cats
+  PUBLIC Eigen3::Eigen Boost::headers
+  PRIVATE tomlplusplus::tomlplusplus fmt::fmt nlohmann_json::nlohmann_json Threads::Threads)
+set_target_properties(cats PROPERTIES POSITION_INDEPENDENT_CODE ON)
+cats_warnings(cats)
+
+if(CATS_BUILD_APP)
+  find_package(CLI11 REQUIRED)
+  file(GLOB CATS_APP_SOURCES CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/app/*.cpp)
+  add_executable(cats_cli ${CATS_APP_SOURCES})
+  set_target_properties(cats_cli PROPERTIES OUTPUT_NAME cats)
+  target_link_libraries(cats_cli PRIVATE cats::cats CLI11::CLI11 fmt::fmt nlohmann_json::nlohmann_json)
+  cats_warnings(cats_cli)
+  install(TARGETS cats_cli RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
+endif()
+
+if(CATS_BUILD_TESTS)
+  enable_testing()
+  add_subdirectory(tests)
+endif()
+if(CATS_BUILD_BENCHMARKS)
+  add_subdirectory(bench)
+endif()
+if(CATS_BUILD_EXAMPLES)
+  add_subdirectory(examples)
+endif()
+
+install(TARGETS cats EXPORT catsTargets
+  ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR}
+  LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR}
+  INCLUDES DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})
+install(DIRECTORY include/cats DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})
+install(EXPORT catsTargets NAMESPACE cats:: DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/cats)
+configure_package_config_file(cmake/catsConfig.cmake.in
+  ${PROJECT_BINARY_DIR}/catsConfig.cmake
+  INSTALL_DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/cats)
+write_basic_package_version_file(${PROJECT_BINARY_DIR}/catsConfigVersion.cmake
+  COMPATIBILITY SameMajorVersion)
+install(FILES ${PROJECT_BINARY_DIR}/catsConfig.cmake ${PROJECT_BINARY_DIR}/catsConfigVersion.cmake
+  DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/cats)
+install(DIRECTORY scenarios DESTINATION ${CMAKE_INSTALL_DATADIR}/cats)

@@ -1,0 +1,65 @@
+#pragma once
+// The controller interface. A controller's memory (integrals, observer and adaptation states)
+// is explicit state owned by the simulator, so the same controller runs
+//  - continuous: its state integrated together with the plant (as the paper's analysis assumes),
+//  - sampled: command() and advance() called every sample period, u held in between (ZOH).
+// A controller sees only Measurement (sensors) and Reference, never the load or the damping.
+#include <array>
+#include <cstddef>
+#include <span>
+#include <string_view>
+
+#include "cats/plant/plant.hpp"
+
+namespace cats {
+
+// The position reference x_d and the derivatives a tracking controller needs.
+struct Reference {
+  double x_m = 0.0;
+  double v_mps = 0.0;
+  double a_mps2 = 0.0;
+  double j_mps3 = 0.0;
+};
+
+// The most memory states a controller may have; sampled mode keeps its scratch on the stack.
+inline constexpr std::size_t kMaxControllerStates = 16;
+
+class Controller {
+ public:
+  virtual ~Controller() = default;
+
+  [[nodiscard]] virtual std::string_view name() const noexcept = 0;
+  [[nodiscard]] virtual std::size_t state_size() const noexcept = 0;
+  [[nodiscard]] virtual std::span<const std::string_view> state_names() const noexcept = 0;
+  virtual void initial_state(std::span<double> xc) const noexcept = 0;
+  // Typical magnitude of each memory state, for the integrator's error control.
+  virtual void state_scale(std::span<double> scale) const noexcept = 0;
+
+  // The valve command (V) before the simulator limits it to the valve's input range.
+  [[nodiscard]] virtual double command(std::span<const double> xc, const Measurement& y,
+                                       const Reference& r) const noexcept = 0;
+
+  // Continuous-time memory dynamics. u_applied_v is the limited command the valve receives.
+  virtual void derivative(std::span<const double> xc, const Measurement& y, const Reference& r,
+                          double u_applied_v, std::span<double> dxc) const noexcept = 0;
+
+  // Sampled mode: advance the memory over one sample period from the sample at y.
+  // Default: forward Euler on derivative().
+  virtual void advance(std::span<double> xc, const Measurement& y, const Reference& r,
+                       double u_applied_v, double period_s) const noexcept;
+
+  // Internal signals for logging (e.g. the sliding surface); names carry units.
+  [[nodiscard]] virtual std::span<const std::string_view> signal_names() const noexcept { return {}; }
+  virtual void signals(std::span<const double> /*xc*/, const Measurement& /*y*/, const Reference& /*r*/,
+                       std::span<double> /*out*/) const noexcept {}
+};
+
+inline void Controller::advance(std::span<double> xc, const Measurement& y, const Reference& r,
+                                double u_applied_v, double period_s) const noexcept {
+  std::array<double, kMaxControllerStates> rate{};
+  const std::span<double> dxc(rate.data(), xc.size());
+  derivative(xc, y, r, u_applied_v, dxc);
+  for (std::size_t i = 0; i < xc.size(); ++i) xc[i] += period_s * dxc[i];
+}
+
+}  // namespace cats

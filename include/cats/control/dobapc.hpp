@@ -1,0 +1,93 @@
+#pragma once
+// Disturbance-observer-based adaptive back-stepping sliding-mode position control, section 3.
+//
+// Memory xc = [x̂2 (m/s), T̂ (N·m), B̂ (N·m·s)]:
+//   eq. (9)   dx̂2/dt = a(x3 − P2) − L·T̂/J − x2·B̂/J + α·x̃2,        a = 2AL²/J, x̃2 = x2 − x̂2
+//   eq. (11)  dT̂/dt  = Proj_T̂(−β1·L·x̃2/J + γ1),   dB̂/dt = −β2·x2·x̃2/J + γ2
+//   eq. (21)  γ1 = −β1·L·s/(β3·J),   γ2 = −β2·x2·s/(β3·J)
+// Control, written for a general reference x_d (e = x1 − x_d; the paper's x_d = 0 is a special case):
+//   eq. (15)  s  = ė + λe
+//   eq. (17)  y3 = P2 + [L·T̂/J + x2·B̂/J + ẍ_d − λ(x2 − ẋ_d) − η1·s]/a,     z3 = x3 − y3
+//   eq. (24)  u_x = A·x2 + Ct·x3 + h(x1)·(ẏ3 − η2·z3 − (β4/β3)·a·s),   u = 2u_x/(kq·kv·R)
+// Remark 2: sign(u) = sign(u_x), and R takes the metering edge of that sign.
+#include <array>
+#include <optional>
+
+#include "cats/control/controller.hpp"
+#include "cats/plant/reduced.hpp"
+
+namespace cats {
+
+struct DobapcParams {
+  // Table 2.
+  double beta1 = 1.25e12;
+  double beta2 = 1.25e12;
+  double beta3 = 1e-3;
+  double beta4 = 1e-2;
+  double eta1 = 120.0;
+  double eta2 = 12.0;
+  double alpha = 2000.0;   // observer gain, 1/s
+  double lambda = 250.0;   // sliding surface slope, 1/s
+  double t_hat0_nm = 0.0;
+  double b_hat0_n_m_s = 0.0;
+  // eq. (12) projection bounds on T̂. The paper gives none: unset means ±2·A·L·(Ps − P2),
+  // the largest torque the active cylinders can hold (our choice).
+  std::optional<double> t_min_nm;
+  std::optional<double> t_max_nm;
+  // Optional bounds on B̂ (the paper has no projection on B̂); off by default.
+  std::optional<double> b_min_n_m_s;
+  std::optional<double> b_max_n_m_s;
+  // R is never taken below √(this pressure drop), so u stays finite when P1 reaches Ps or Pt.
+  // 1 bar is our assumption; the ±10 V valve limit bounds u anyway.
+  double min_valve_pressure_drop_pa = 1e5;
+  // The controller's nominal model (Table 1 by default, the plant's values in a scenario).
+  ReducedParams model;
+};
+
+class Dobapc final : public Controller {
+ public:
+  static constexpr std::array<std::string_view, 3> kStateNames{"x2_hat_mps", "t_hat_nm", "b_hat_n_m_s"};
+  static constexpr std::array<std::string_view, 7> kSignalNames{
+      "s", "y3_pa", "z3_pa", "v_hat_mps", "v_tilde_mps", "t_hat_nm", "b_hat"};
+
+  // Every intermediate of one evaluation, for logging and for tests that check the equations.
+  struct Terms {
+    double x2_tilde, x2_hat_dot, t_hat_dot, b_hat_dot;
+    double e, e_dot, s, s_dot, y3, y3_dot, z3;
+    double u_x, r_sqrt_pa, u_v;
+  };
+
+  explicit Dobapc(DobapcParams params);
+
+  [[nodiscard]] std::string_view name() const noexcept override { return "dobapc"; }
+  [[nodiscard]] std::size_t state_size() const noexcept override { return 3; }
+  [[nodiscard]] std::span<const std::string_view> state_names() const noexcept override { return kStateNames; }
+  void initial_state(std::span<double> xc) const noexcept override;
+  void state_scale(std::span<double> scale) const noexcept override;
+  [[nodiscard]] double command(std::span<const double> xc, const Measurement& y,
+                               const Reference& r) const noexcept override;
+  void derivative(std::span<const double> xc, const Measurement& y, const Reference& r,
+                  double u_applied_v, std::span<double> dxc) const noexcept override;
+  // Forward Euler, then T̂ (and B̂ if bounded) put back inside their bounds so that the
+  // projection eq. (12) holds after a discrete update too.
+  void advance(std::span<double> xc, const Measurement& y, const Reference& r, double u_applied_v,
+               double period_s) const noexcept override;
+  [[nodiscard]] std::span<const std::string_view> signal_names() const noexcept override { return kSignalNames; }
+  void signals(std::span<const double> xc, const Measurement& y, const Reference& r,
+               std::span<double> out) const noexcept override;
+
+  [[nodiscard]] Terms terms(std::span<const double> xc, const Measurement& y, const Reference& r) const noexcept;
+  [[nodiscard]] const DobapcParams& params() const noexcept { return p_; }
+  [[nodiscard]] double t_min_nm() const noexcept { return t_min_; }
+  [[nodiscard]] double t_max_nm() const noexcept { return t_max_; }
+
+ private:
+  DobapcParams p_;
+  double t_min_, t_max_;
+  double b_min_, b_max_;
+};
+
+// ±2·A·L·(Ps − P2): the default bound of T̂.
+[[nodiscard]] double default_torque_bound_nm(const ReducedParams& model) noexcept;
+
+}  // namespace cats

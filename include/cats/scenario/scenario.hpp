@@ -1,0 +1,60 @@
+#pragma once
+// Scenario files (TOML). Every key carries its SI unit in its name; every key is optional and
+// defaults to the paper (Tables 1–2, eq. 28, x_d = 0), except that unknown keys are errors.
+// See docs/scenario.md for the full list.
+#include <filesystem>
+#include <memory>
+#include <stdexcept>
+#include <string>
+#include <vector>
+
+#include "cats/control/controller.hpp"
+#include "cats/control/dobapc.hpp"
+#include "cats/control/pid.hpp"
+#include "cats/plant/reduced.hpp"
+#include "cats/signal.hpp"
+#include "cats/sim/simulate.hpp"
+
+namespace cats {
+
+// Invalid user input: the message names the file, line, key and what was expected.
+class ScenarioError : public std::runtime_error {
+ public:
+  using std::runtime_error::runtime_error;
+};
+
+struct Scenario {
+  std::filesystem::path file;
+  std::string name;
+  std::string description;
+  std::string plant_model = "reduced";
+  ReducedParams reduced;
+  ReducedInitialState initial;
+  Signal load_force_n = Signal::paper_load();
+  double load_lever_arm_m = 5.0;  // L_load: T(t) = L_load·F(t)
+  Signal reference_m = Signal::constant(0.0);
+  std::string controller = "pid";
+  SimulationSettings sim;
+  PidParams pid;
+  DobapcParams dobapc;
+};
+
+// Reads and validates a scenario. overrides are "section.key=value" (value in TOML syntax,
+// e.g. "plant.bulk_modulus_pa=8e8" or "control.mode=\"sampled\""), applied before validation.
+// Throws ScenarioError.
+[[nodiscard]] Scenario load_scenario(const std::filesystem::path& file,
+                                     const std::vector<std::string>& overrides = {});
+
+// Reads a time series from CSV: a header row naming the columns, then numbers. Throws
+// ScenarioError naming file, line and column.
+[[nodiscard]] Signal load_csv_signal(const std::filesystem::path& file, const std::string& time_column,
+                                     const std::string& value_column);
+
+// Registries: the names a scenario or --controller may use.
+[[nodiscard]] std::vector<std::string> controller_names();
+[[nodiscard]] std::vector<std::string> plant_names();
+// Throws ScenarioError for an unknown name.
+[[nodiscard]] std::unique_ptr<Controller> make_controller(const Scenario& scenario, const std::string& name);
+[[nodiscard]] std::unique_ptr<Plant> make_plant(const Scenario& scenario);
+
+}  // namespace cats

@@ -1,0 +1,72 @@
+#pragma once
+// The closed loop as one right-hand side: z = [plant state, controller memory].
+#include <span>
+#include <vector>
+
+#include "cats/control/controller.hpp"
+#include "cats/plant/plant.hpp"
+#include "cats/signal.hpp"
+
+namespace cats {
+
+enum class ControlMode { continuous, sampled };
+
+[[nodiscard]] inline Reference reference_at(const Signal& reference_m, double t_s) noexcept {
+  const SignalValue r = reference_m.eval(t_s);
+  return {r.value, r.d1, r.d2, r.d3};
+}
+
+[[nodiscard]] inline double limit_command(double u_v, double limit_v) noexcept {
+  return u_v > limit_v ? limit_v : (u_v < -limit_v ? -limit_v : u_v);
+}
+
+class ClosedLoop {
+ public:
+  ClosedLoop(const Plant& plant, const Controller& controller, const Signal& reference_m,
+             double command_limit_v, ControlMode mode)
+      : plant_(plant), controller_(controller), reference_(reference_m), limit_v_(command_limit_v), mode_(mode) {}
+
+  [[nodiscard]] std::size_t size() const noexcept { return plant_.state_size() + controller_.state_size(); }
+  [[nodiscard]] std::size_t plant_size() const noexcept { return plant_.state_size(); }
+
+  [[nodiscard]] std::span<const double> plant_part(std::span<const double> z) const noexcept {
+    return z.first(plant_.state_size());
+  }
+  [[nodiscard]] std::span<const double> controller_part(std::span<const double> z) const noexcept {
+    return z.subspan(plant_.state_size(), controller_.state_size());
+  }
+
+  void initial_state(std::span<double> z) const noexcept;
+  void state_scale(std::span<double> scale) const noexcept;
+
+  // The command the valve receives at (t, z): in continuous mode the controller's limited
+  // output, in sampled mode the held sample.
+  [[nodiscard]] double applied_command(double t_s, std::span<const double> z) const noexcept;
+
+  // dz/dt. In sampled mode the controller memory is frozen between samples.
+  void rhs(double t_s, std::span<const double> z, std::span<double> dz) const noexcept;
+
+  // Boost.Odeint system signature.
+  void operator()(const std::vector<double>& z, std::vector<double>& dz, double t_s) const noexcept {
+    rhs(t_s, z, dz);
+  }
+
+  // Sampled mode: the command held until the next sample.
+  void hold(double u_v) noexcept { held_u_v_ = u_v; }
+
+  [[nodiscard]] const Plant& plant() const noexcept { return plant_; }
+  [[nodiscard]] const Controller& controller() const noexcept { return controller_; }
+  [[nodiscard]] const Signal& reference() const noexcept { return reference_; }
+  [[nodiscard]] double command_limit_v() const noexcept { return limit_v_; }
+  [[nodiscard]] ControlMode mode() const noexcept { return mode_; }
+
+ private:
+  const Plant& plant_;
+  const Controller& controller_;
+  const Signal& reference_;
+  double limit_v_;
+  ControlMode mode_;
+  double held_u_v_ = 0.0;
+};
+
+}  // namespace cats

@@ -1,0 +1,68 @@
+#pragma once
+// Runs a closed loop over a scenario's duration and records its trajectory.
+#include <functional>
+#include <string>
+#include <utility>
+#include <vector>
+
+#include "cats/sim/closed_loop.hpp"
+
+namespace cats {
+
+enum class IntegratorMethod {
+  rk4,     // classical fixed-step Runge–Kutta (Boost.Odeint runge_kutta4)
+  dopri5,  // adaptive Dormand–Prince 5(4) with error control (Boost.Odeint)
+};
+
+struct IntegratorSettings {
+  IntegratorMethod method = IntegratorMethod::dopri5;
+  double step_s = 1e-5;      // rk4: the step; dopri5: the first trial step
+  double rel_tol = 1e-8;     // dopri5: relative tolerance
+  double abs_tol = 1e-8;     // dopri5: absolute tolerance, in units of each state's typical scale
+  double max_step_s = 1e-3;  // dopri5: largest step
+};
+
+struct SimulationSettings {
+  double duration_s = 10.0;
+  double output_period_s = 1e-3;
+  ControlMode mode = ControlMode::continuous;
+  double sample_period_s = 1e-3;  // sampled mode only
+  double command_limit_v = 10.0;  // valve input range ±limit
+  IntegratorSettings integrator;
+};
+
+// A table of samples: named columns, row-major values.
+struct Trajectory {
+  std::vector<std::string> columns;
+  std::vector<double> values;
+
+  [[nodiscard]] std::size_t rows() const noexcept { return columns.empty() ? 0 : values.size() / columns.size(); }
+  [[nodiscard]] double at(std::size_t row, std::size_t col) const noexcept { return values[row * columns.size() + col]; }
+  // Index of a column by name; throws std::out_of_range if absent.
+  [[nodiscard]] std::size_t column(std::string_view name) const;
+  [[nodiscard]] bool has_column(std::string_view name) const noexcept;
+  [[nodiscard]] std::vector<double> column_values(std::string_view name) const;
+};
+
+struct SimulationResult {
+  bool complete = false;
+  std::string error;          // why the run stopped early (empty when complete)
+  double end_time_s = 0.0;    // the last time reached
+  Trajectory trajectory;
+  std::vector<std::string> state_names;
+  std::vector<double> final_state;  // closed-loop state z at end_time_s
+  double wall_time_s = 0.0;
+  std::size_t steps = 0;      // accepted integrator steps
+};
+
+// Called at output instants with the fraction of the run done (0..1).
+using ProgressFn = std::function<void(double)>;
+
+// Runs plant and controller in closed loop. Never throws for a diverging run: the result then
+// has complete = false and an error that names the time and the state. Throws
+// std::invalid_argument for settings that break the contract (non-positive periods).
+[[nodiscard]] SimulationResult simulate(const Plant& plant, const Controller& controller,
+                                        const Signal& reference_m, const SimulationSettings& settings,
+                                        const ProgressFn& progress = {});
+
+}  // namespace cats

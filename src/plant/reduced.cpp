@@ -1,0 +1,77 @@
+#include "cats/plant/reduced.hpp"
+
+#include <cmath>
+
+namespace cats {
+
+double valve_root_sqrt_pa(const ReducedParams& p, double u_v, double p1_pa) noexcept {
+  // eq. (4): σ(x_v) with x_v = kv·u and kv > 0, so the sign of u picks the edge.
+  const double dp = u_v >= 0.0 ? p.supply_pressure_pa - p1_pa : p1_pa - p.tank_pressure_pa;
+  return std::copysign(std::sqrt(std::abs(dp)), dp);
+}
+
+double valve_flow_m3_per_s(const ReducedParams& p, double u_v, double p1_pa) noexcept {
+  return p.valve_gain_m3_per_s_v_sqrt_pa * valve_root_sqrt_pa(p, u_v, p1_pa) * u_v;
+}
+
+ReducedPlant::ReducedPlant(ReducedParams params, ReducedInitialState initial, Signal load_force_n,
+                           double load_lever_arm_m)
+    : p_(params), x0_(initial), load_force_n_(std::move(load_force_n)), load_lever_arm_m_(load_lever_arm_m) {}
+
+void ReducedPlant::initial_state(std::span<double> x) const noexcept {
+  x[0] = x0_.x_m;
+  x[1] = x0_.v_mps;
+  x[2] = x0_.p1_pa;
+}
+
+void ReducedPlant::state_scale(std::span<double> scale) const noexcept {
+  // Our choice: 1 mm, 10 mm/s (about the valve's full-flow speed) and the supply pressure.
+  scale[0] = 1e-3;
+  scale[1] = 1e-2;
+  scale[2] = p_.supply_pressure_pa;
+}
+
+void ReducedPlant::derivative(double t_s, std::span<const double> x, double u_v,
+                              std::span<double> dxdt) const noexcept {
+  const double J = p_.inertia_kg_m2;
+  const double A = p_.piston_area_m2;
+  const double L = p_.lever_arm_m;
+  const double torque = load_torque_nm(t_s);
+  // eq. (7), first two rows.
+  dxdt[0] = x[1];
+  dxdt[1] = 2.0 * A * L * L / J * (x[2] - p_.passive_pressure_pa) - L / J * torque -
+            p_.damping_n_m_s / J * x[1];
+  // eq. (2), (5), (8): each of the two active chambers takes half the valve flow.
+  const double h = (p_.initial_volume_m3 + A * x[0]) / p_.bulk_modulus_pa;
+  const double q = valve_flow_m3_per_s(p_, u_v, x[2]);
+  dxdt[2] = (-A * x[1] - p_.leakage_m3_per_s_pa * x[2] + 0.5 * q) / h;
+}
+
+Measurement ReducedPlant::measure(double t_s, std::span<const double> x) const noexcept {
+  return {t_s, x[0], x[1], x[2], p_.passive_pressure_pa};
+}
+
+double ReducedPlant::load_torque_nm(double t_s) const noexcept {
+  return load_lever_arm_m_ * load_force_n_.eval(t_s).value;
+}
+
+bool ReducedPlant::diverged(std::span<const double> x, std::string_view& why) const noexcept {
+  const double span = p_.supply_pressure_pa - p_.tank_pressure_pa;
+  // "Far outside [Pt, Ps]": one full pressure span beyond either end. The model stays defined
+  // there (see valve_flow_m3_per_s) but no longer describes oil.
+  if (x[2] > p_.supply_pressure_pa + span || x[2] < p_.tank_pressure_pa - span) {
+    why = "P1 far outside [Pt, Ps]";
+    return true;
+  }
+  if (p_.initial_volume_m3 + p_.piston_area_m2 * x[0] <= 0.0) {
+    why = "chamber volume V0 + A·x1 not positive";
+    return true;
+  }
+  return false;
+}
+
+double ReducedPlant::holding_pressure_difference_pa(double torque_nm) const noexcept {
+  return torque_nm / (2.0 * p_.piston_area_m2 * p_.lever_arm_m);
+}
+
+}  // namespace cats

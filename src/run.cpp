@@ -1,0 +1,15 @@
+#include "cats/run.hpp"
+
+namespace cats {
+
+RunOutput run_scenario(const Scenario& scenario, const std::string& controller, const ProgressFn& progress) {
+  const auto plant = make_plant(scenario);
+  const auto ctrl = make_controller(scenario, controller);
+  RunOutput out;
+  out.controller = controller;
+  out.result = simulate(*plant, *ctrl, scenario.reference_m, scenario.sim, progress);
+  out.metrics = compute_metrics(out.result.trajectory, kBaseColumns);
+  return out;
+}
+
+}  // namespace cats

@@ -1,0 +1,461 @@
+#include "cats/scenario/scenario.hpp"
+
+#include <cmath>
+#include <fstream>
+#include <limits>
+#include <set>
+#include <sstream>
+
+#include <fmt/format.h>
+#include <fmt/ranges.h>
+#include <toml++/toml.h>
+
+namespace cats {
+namespace {
+
+enum class Range { finite, positive, non_negative };
+
+std::string describe_node(const toml::node& n) {
+  std::ostringstream os;
+  if (n.is_string()) {
+    os << '"' << n.value_or(std::string()) << '"';
+  } else if (n.is_table()) {
+    os << "a table";
+  } else if (n.is_array()) {
+    os << "an array";
+  } else {
+    n.visit([&os](auto&& v) { os << v; });
+  }
+  return os.str();
+}
+
+// One [section] of the file: typed getters that remember which keys were read, and a finish()
+// that rejects the rest. Every error names file, line, section.key and what was expected.
+class Section {
+ public:
+  Section(const toml::table* table, std::string name, const std::string& file)
+      : table_(table), name_(std::move(name)), file_(file) {}
+
+  [[nodiscard]] bool present() const { return table_ != nullptr; }
+  [[nodiscard]] bool has(std::string_view key) const { return table_ && table_->get(key); }
+
+  [[noreturn]] void fail(std::string_view key, const std::string& message) const {
+    const toml::node* n = table_ ? table_->get(key) : nullptr;
+    throw ScenarioError(fmt::format("{}: {}.{}: {}", where(n), name_, key, message));
+  }
+
+  [[noreturn]] void expected(std::string_view key, const std::string& what) const {
+    const toml::node* n = table_->get(key);
+    fail(key, fmt::format("expected {}, got {}", what, describe_node(*n)));
+  }
+
+  double number(std::string_view key, double def, Range range = Range::finite) {
+    const toml::node* n = take(key);
+    if (!n) return def;
+    if (!n->is_number()) expected(key, fmt::format("a number ({})", range_text(range)));
+    const double v = n->value<double>().value_or(std::numeric_limits<double>::quiet_NaN());
+    check_range(key, v, range);
+    return v;
+  }
+
+  std::optional<double> optional_number(std::string_view key, Range range = Range::finite) {
+    if (!has(key)) {
+      take(key);
+      return std::nullopt;
+    }
+    return number(key, 0.0, range);
+  }
+
+  bool boolean(std::string_view key, bool def) {
+    const toml::node* n = take(key);
+    if (!n) return def;
+    if (!n->is_boolean()) expected(key, "true or false");
+    return n->value_or(def);
+  }
+
+  std::string string(std::string_view key, std::string def) {
+    const toml::node* n = take(key);
+    if (!n) return def;
+    if (!n->is_string()) expected(key, "a string");
+    return n->value_or(def);
+  }
+
+  std::string choice(std::string_view key, std::string def, const std::vector<std::string>& allowed) {
+    std::string v = string(key, def);
+    if (std::find(allowed.begin(), allowed.end(), v) == allowed.end()) {
+      expected(key, fmt::format("one of {}", fmt::join(allowed, ", ")));
+    }
+    return v;
+  }
+
+  std::vector<double> numbers(std::string_view key, Range range = Range::finite) {
+    const toml::node* n = take(key);
+    if (!n) fail(key, "missing (an array of numbers is required)");
+    const toml::array* arr = n->as_array();
+    if (!arr || arr->empty()) expected(key, "a non-empty array of numbers");
+    std::vector<double> out;
+    for (const toml::node& item : *arr) {
+      if (!item.is_number()) expected(key, "an array of numbers");
+      out.push_back(item.value<double>().value_or(0.0));
+      check_range(key, out.back(), range);
+    }
+    return out;
+  }
+
+  [[nodiscard]] const toml::node* raw(std::string_view key) const { return table_ ? table_->get(key) : nullptr; }
+  void mark(std::string_view key) { used_.emplace(key); }
+
+  void check_range(std::string_view key, double v, Range range) const {
+    const bool ok = std::isfinite(v) && (range == Range::finite || (range == Range::positive && v > 0.0) ||
+                                         (range == Range::non_negative && v >= 0.0));
+    if (!ok) fail(key, fmt::format("expected {}, got {}", range_text(range), v));
+  }
+
+  // Rejects every key not read. Call after all getters.
+  void finish() const {
+    if (!table_) return;
+    for (auto&& [key, node] : *table_) {
+      if (used_.count(key.str())) continue;
+      throw ScenarioError(fmt::format("{}: [{}]: unknown key '{}' (known keys: {})", where(&node), name_, key.str(),
+                                      fmt::join(used_, ", ")));
+    }
+  }
+
+  [[nodiscard]] std::string where(const toml::node* n) const {
+    if (n && n->source().begin.line > 0) return fmt::format("{}:{}", file_, n->source().begin.line);
+    if (n) return fmt::format("{} (--set)", file_);
+    return file_;
+  }
+
+  [[nodiscard]] const std::string& name() const { return name_; }
+
+ private:
+  static std::string range_text(Range r) {
+    switch (r) {
+      case Range::positive: return "a finite number > 0";
+      case Range::non_negative: return "a finite number >= 0";
+      case Range::finite: break;
+    }
+    return "a finite number";
+  }
+
+  const toml::node* take(std::string_view key) {
+    used_.emplace(key);
+    return table_ ? table_->get(key) : nullptr;
+  }
+
+  const toml::table* table_;
+  std::string name_;
+  const std::string& file_;
+  std::set<std::string, std::less<>> used_;
+};
+
+Section section(const toml::table& root, std::string_view name, const std::string& file) {
+  const toml::node* n = root.get(name);
+  if (n && !n->is_table()) {
+    const int line = static_cast<int>(n->source().begin.line);
+    throw ScenarioError(fmt::format("{}:{}: [{}] must be a table", file, line, name));
+  }
+  return Section(n ? n->as_table() : nullptr, std::string(name), file);
+}
+
+// A load or reference signal. unit is the suffix its value keys carry: "n" or "m".
+Signal parse_signal(Section& sec, const std::string& unit, const std::string& default_type,
+                    const std::filesystem::path& base_dir) {
+  std::vector<std::string> kinds = {"constant", "step", "ramp", "sine", "table", "csv"};
+  if (unit == "n") kinds.insert(kinds.begin(), "paper");
+  const std::string type = sec.choice("type", default_type, kinds);
+  auto key = [&unit](const char* stem) { return fmt::format("{}_{}", stem, unit); };
+  if (type == "paper") return Signal::paper_load();
+  if (type == "constant") return Signal::constant(sec.number(key("value"), 0.0));
+  if (type == "step") {
+    return Signal(Signal::Step{sec.number(key("initial"), 0.0), sec.number(key("final"), 0.0),
+                               sec.number("time_s", 0.0, Range::non_negative)});
+  }
+  if (type == "ramp") {
+    const double start = sec.number("start_s", 0.0, Range::non_negative);
+    const double end = sec.number("end_s", std::numeric_limits<double>::max(), Range::non_negative);
+    if (end < start) sec.fail("end_s", fmt::format("expected end_s >= start_s = {}, got {}", start, end));
+    return Signal(Signal::Ramp{sec.number(key("initial"), 0.0),
+                               sec.number(fmt::format("slope_{}_per_s", unit), 0.0), start, end});
+  }
+  if (type == "sine") {
+    return Signal(Signal::Sine{sec.number(key("offset"), 0.0), sec.number(key("amplitude"), 0.0),
+                               sec.number("frequency_hz", 1.0, Range::non_negative),
+                               sec.number("phase_rad", 0.0)});
+  }
+  if (type == "table") {
+    std::vector<double> t = sec.numbers("time_s", Range::non_negative);
+    std::vector<double> v = sec.numbers(key("value"));
+    if (t.size() != v.size()) {
+      sec.fail(key("value"), fmt::format("expected as many values as time_s entries ({}), got {}", t.size(), v.size()));
+    }
+    for (std::size_t i = 1; i < t.size(); ++i) {
+      if (!(t[i] > t[i - 1])) sec.fail("time_s", fmt::format("expected strictly increasing times, entry {} is {} after {}", i, t[i], t[i - 1]));
+    }
+    return Signal(Signal::Table{std::move(t), std::move(v)});
+  }
+  // csv
+  const std::string file = sec.string("file", "");
+  if (file.empty()) sec.fail("file", "missing (the CSV file of a csv signal is required)");
+  const std::string time_col = sec.string("time_column", "t_s");
+  const std::string value_col = sec.string("value_column", "");
+  if (value_col.empty()) sec.fail("value_column", "missing (the CSV column holding the values is required)");
+  const std::filesystem::path path = std::filesystem::path(file).is_absolute() ? std::filesystem::path(file) : base_dir / file;
+  return load_csv_signal(path, time_col, value_col);
+}
+
+ReducedParams parse_reduced(Section& sec, ReducedParams p) {
+  p.inertia_kg_m2 = sec.number("inertia_kg_m2", p.inertia_kg_m2, Range::positive);
+  p.piston_area_m2 = sec.number("piston_area_m2", p.piston_area_m2, Range::positive);
+  p.initial_volume_m3 = sec.number("initial_volume_m3", p.initial_volume_m3, Range::positive);
+  p.lever_arm_m = sec.number("lever_arm_m", p.lever_arm_m, Range::positive);
+  p.supply_pressure_pa = sec.number("supply_pressure_pa", p.supply_pressure_pa, Range::positive);
+  p.tank_pressure_pa = sec.number("tank_pressure_pa", p.tank_pressure_pa, Range::non_negative);
+  p.passive_pressure_pa = sec.number("passive_pressure_pa", p.passive_pressure_pa, Range::non_negative);
+  p.valve_gain_m3_per_s_v_sqrt_pa =
+      sec.number("valve_gain_m3_per_s_v_sqrt_pa", p.valve_gain_m3_per_s_v_sqrt_pa, Range::positive);
+  p.bulk_modulus_pa = sec.number("bulk_modulus_pa", p.bulk_modulus_pa, Range::positive);
+  p.leakage_m3_per_s_pa = sec.number("leakage_m3_per_s_pa", p.leakage_m3_per_s_pa, Range::non_negative);
+  p.damping_n_m_s = sec.number("damping_n_m_s", p.damping_n_m_s, Range::non_negative);
+  if (!(p.supply_pressure_pa > p.tank_pressure_pa)) {
+    sec.fail("supply_pressure_pa", fmt::format("expected supply pressure > tank pressure ({} Pa), got {} Pa",
+                                               p.tank_pressure_pa, p.supply_pressure_pa));
+  }
+  if (p.passive_pressure_pa < p.tank_pressure_pa || p.passive_pressure_pa > p.supply_pressure_pa) {
+    sec.fail("passive_pressure_pa", fmt::format("expected a pressure within [{}, {}] Pa, got {} Pa",
+                                                p.tank_pressure_pa, p.supply_pressure_pa, p.passive_pressure_pa));
+  }
+  return p;
+}
+
+void apply_override(toml::table& root, const std::string& text) {
+  const auto eq = text.find('=');
+  if (eq == std::string::npos || eq == 0) {
+    throw ScenarioError(fmt::format("--set {}: expected section.key=value", text));
+  }
+  const std::string path = text.substr(0, eq);
+  const std::string value = text.substr(eq + 1);
+  toml::table parsed;
+  try {
+    parsed = toml::parse("v = " + value);
+  } catch (const toml::parse_error&) {
+    // A bare word is taken as a string, so that --set control.mode=sampled works.
+    try {
+      parsed = toml::parse("v = \"" + value + "\"");
+    } catch (const toml::parse_error& e) {
+      throw ScenarioError(fmt::format("--set {}: cannot read value '{}': {}", path, value, e.description()));
+    }
+  }
+  toml::table* target = &root;
+  std::string_view rest = path;
+  for (auto dot = rest.find('.'); dot != std::string_view::npos; dot = rest.find('.')) {
+    const std::string part(rest.substr(0, dot));
+    rest.remove_prefix(dot + 1);
+    toml::node* n = target->get(part);
+    if (!n) n = &target->insert_or_assign(part, toml::table{}).first->second;
+    if (!n->is_table()) throw ScenarioError(fmt::format("--set {}: '{}' is not a table", path, part));
+    target = n->as_table();
+  }
+  if (rest.empty() || target == &root) throw ScenarioError(fmt::format("--set {}: expected section.key=value", path));
+  const std::string key(rest);
+  parsed.get("v")->visit([&](auto&& v) { target->insert_or_assign(key, v); });
+}
+
+}  // namespace
+
+Signal load_csv_signal(const std::filesystem::path& file, const std::string& time_column,
+                       const std::string& value_column) {
+  std::ifstream in(file);
+  const std::string name = file.string();
+  if (!in) throw ScenarioError(fmt::format("{}: cannot open CSV file", name));
+  auto split = [](const std::string& line) {
+    std::vector<std::string> cells;
+    std::stringstream ss(line);
+    std::string cell;
+    while (std::getline(ss, cell, ',')) {
+      const auto b = cell.find_first_not_of(" \t\r");
+      const auto e = cell.find_last_not_of(" \t\r");
+      cells.push_back(b == std::string::npos ? std::string() : cell.substr(b, e - b + 1));
+    }
+    return cells;
+  };
+  std::string line;
+  if (!std::getline(in, line)) throw ScenarioError(fmt::format("{}:1: empty CSV file (expected a header row)", name));
+  const std::vector<std::string> header = split(line);
+  auto find = [&](const std::string& col) {
+    const auto it = std::find(header.begin(), header.end(), col);
+    if (it == header.end()) {
+      throw ScenarioError(fmt::format("{}:1: no column '{}' in header (columns: {})", name, col, fmt::join(header, ", ")));
+    }
+    return static_cast<std::size_t>(it - header.begin());
+  };
+  const std::size_t tc = find(time_column);
+  const std::size_t vc = find(value_column);
+  std::vector<double> t, v;
+  std::size_t line_no = 1;
+  while (std::getline(in, line)) {
+    ++line_no;
+    if (line.find_first_not_of(" \t\r") == std::string::npos) continue;
+    const std::vector<std::string> cells = split(line);
+    auto cell = [&](std::size_t c, const std::string& col) {
+      if (c >= cells.size()) throw ScenarioError(fmt::format("{}:{}: missing column '{}'", name, line_no, col));
+      std::size_t used = 0;
+      double x = std::numeric_limits<double>::quiet_NaN();
+      try {
+        x = std::stod(cells[c], &used);
+      } catch (const std::exception&) {
+        used = 0;
+      }
+      if (used != cells[c].size() || cells[c].empty() || !std::isfinite(x)) {
+        throw ScenarioError(fmt::format("{}:{}: column '{}': expected a finite number, got '{}'", name, line_no, col, cells[c]));
+      }
+      return x;
+    };
+    const double ti = cell(tc, time_column);
+    const double vi = cell(vc, value_column);
+    if (!t.empty() && !(ti > t.back())) {
+      throw ScenarioError(fmt::format("{}:{}: column '{}': expected strictly increasing times, got {} after {}", name,
+                                      line_no, time_column, ti, t.back()));
+    }
+    t.push_back(ti);
+    v.push_back(vi);
+  }
+  if (t.empty()) throw ScenarioError(fmt::format("{}: no data rows after the header", name));
+  return Signal(Signal::Table{std::move(t), std::move(v)});
+}
+
+Scenario load_scenario(const std::filesystem::path& file, const std::vector<std::string>& overrides) {
+  const std::string fname = file.string();
+  if (!std::filesystem::is_regular_file(file)) throw ScenarioError(fmt::format("{}: no such scenario file", fname));
+  toml::table root;
+  try {
+    root = toml::parse_file(fname);
+  } catch (const toml::parse_error& e) {
+    throw ScenarioError(fmt::format("{}:{}: TOML syntax error: {}", fname, e.source().begin.line, e.description()));
+  }
+  for (const std::string& o : overrides) apply_override(root, o);
+
+  static const std::set<std::string, std::less<>> kSections = {"scenario", "plant",   "initial", "load",      "reference",
+                                                               "control",  "pid",     "dobapc",  "integrator"};
+  for (auto&& [key, node] : root) {
+    if (!kSections.count(key.str())) {
+      throw ScenarioError(fmt::format("{}:{}: unknown section or key '{}' (known sections: {})", fname,
+                                      node.source().begin.line, key.str(), fmt::join(kSections, ", ")));
+    }
+  }
+
+  Scenario sc;
+  sc.file = file;
+  const std::filesystem::path base = file.parent_path();
+
+  Section meta = section(root, "scenario", fname);
+  sc.name = meta.string("name", file.stem().string());
+  sc.description = meta.string("description", "");
+  sc.sim.duration_s = meta.number("duration_s", 10.0, Range::positive);
+  sc.sim.output_period_s = meta.number("output_period_s", 1e-3, Range::positive);
+  meta.finish();
+
+  Section plant = section(root, "plant", fname);
+  sc.plant_model = plant.choice("model", "reduced", plant_names());
+  sc.reduced = parse_reduced(plant, ReducedParams{});
+  plant.finish();
+
+  Section init = section(root, "initial", fname);
+  sc.initial.x_m = init.number("x_m", 0.0);
+  sc.initial.v_mps = init.number("v_mps", 0.0);
+  sc.initial.p1_pa = init.number("p1_pa", sc.reduced.passive_pressure_pa, Range::non_negative);
+  if (sc.initial.p1_pa < sc.reduced.tank_pressure_pa || sc.initial.p1_pa > sc.reduced.supply_pressure_pa) {
+    init.fail("p1_pa", fmt::format("expected a pressure within [Pt, Ps] = [{}, {}] Pa, got {} Pa",
+                                   sc.reduced.tank_pressure_pa, sc.reduced.supply_pressure_pa, sc.initial.p1_pa));
+  }
+  if (sc.reduced.initial_volume_m3 + sc.reduced.piston_area_m2 * sc.initial.x_m <= 0.0) {
+    init.fail("x_m", fmt::format("expected V0 + A·x > 0, i.e. x > {} m, got {} m",
+                                 -sc.reduced.initial_volume_m3 / sc.reduced.piston_area_m2, sc.initial.x_m));
+  }
+  init.finish();
+
+  Section load = section(root, "load", fname);
+  sc.load_lever_arm_m = load.number("lever_arm_m", 5.0, Range::positive);
+  sc.load_force_n = parse_signal(load, "n", "paper", base);
+  load.finish();
+
+  Section ref = section(root, "reference", fname);
+  sc.reference_m = parse_signal(ref, "m", "constant", base);
+  ref.finish();
+
+  Section control = section(root, "control", fname);
+  sc.controller = control.choice("controller", "pid", controller_names());
+  const std::string mode = control.choice("mode", "continuous", {"continuous", "sampled"});
+  sc.sim.mode = mode == "sampled" ? ControlMode::sampled : ControlMode::continuous;
+  sc.sim.sample_period_s = control.number("sample_period_s", 1e-3, Range::positive);
+  sc.sim.command_limit_v = control.number("command_limit_v", 10.0, Range::positive);
+  control.finish();
+
+  Section pid = section(root, "pid", fname);
+  sc.pid.kp_v_per_m = pid.number("kp_v_per_m", sc.pid.kp_v_per_m, Range::non_negative);
+  sc.pid.ki_v_per_m_s = pid.number("ki_v_per_m_s", sc.pid.ki_v_per_m_s, Range::non_negative);
+  sc.pid.kd_v_s_per_m = pid.number("kd_v_s_per_m", sc.pid.kd_v_s_per_m, Range::non_negative);
+  sc.pid.anti_windup = pid.boolean("anti_windup", false);
+  pid.finish();
+
+  Section dob = section(root, "dobapc", fname);
+  DobapcParams& d = sc.dobapc;
+  for (auto [key, field] : {std::pair{"beta1", &d.beta1}, {"beta2", &d.beta2}, {"beta3", &d.beta3},
+                            {"beta4", &d.beta4}, {"eta1", &d.eta1}, {"eta2", &d.eta2}, {"alpha", &d.alpha},
+                            {"lambda", &d.lambda}}) {
+    *field = dob.number(key, *field, Range::positive);
+  }
+  d.t_hat0_nm = dob.number("t_hat0_nm", d.t_hat0_nm);
+  d.b_hat0_n_m_s = dob.number("b_hat0_n_m_s", d.b_hat0_n_m_s);
+  d.t_min_nm = dob.optional_number("t_min_nm");
+  d.t_max_nm = dob.optional_number("t_max_nm");
+  d.b_min_n_m_s = dob.optional_number("b_min_n_m_s");
+  d.b_max_n_m_s = dob.optional_number("b_max_n_m_s");
+  d.min_valve_pressure_drop_pa = dob.number("min_valve_pressure_drop_pa", d.min_valve_pressure_drop_pa, Range::positive);
+  // The controller's nominal model: the plant's parameters unless [dobapc.model] says otherwise.
+  dob.mark("model");
+  const toml::node* model_node = dob.raw("model");
+  if (model_node && !model_node->is_table()) dob.expected("model", "a table of plant parameters");
+  Section model(model_node ? model_node->as_table() : nullptr, "dobapc.model", fname);
+  d.model = parse_reduced(model, sc.reduced);
+  model.finish();
+  const double bound = default_torque_bound_nm(d.model);
+  if (d.t_min_nm.value_or(-bound) >= d.t_max_nm.value_or(bound)) {
+    dob.fail(d.t_max_nm ? "t_max_nm" : "t_min_nm", fmt::format("expected t_min_nm < t_max_nm, got [{}, {}]",
+                                                              d.t_min_nm.value_or(-bound), d.t_max_nm.value_or(bound)));
+  }
+  if (d.b_min_n_m_s && d.b_max_n_m_s && *d.b_min_n_m_s >= *d.b_max_n_m_s) {
+    dob.fail("b_max_n_m_s", fmt::format("expected b_min_n_m_s < b_max_n_m_s, got [{}, {}]", *d.b_min_n_m_s, *d.b_max_n_m_s));
+  }
+  dob.finish();
+
+  Section integ = section(root, "integrator", fname);
+  IntegratorSettings& is = sc.sim.integrator;
+  const std::string method = integ.choice("method", "dopri5", {"rk4", "dopri5"});
+  is.method = method == "rk4" ? IntegratorMethod::rk4 : IntegratorMethod::dopri5;
+  is.step_s = integ.number("step_s", is.step_s, Range::positive);
+  is.rel_tol = integ.number("rel_tol", is.rel_tol, Range::positive);
+  is.abs_tol = integ.number("abs_tol", is.abs_tol, Range::positive);
+  is.max_step_s = integ.number("max_step_s", is.max_step_s, Range::positive);
+  integ.finish();
+  return sc;
+}
+
+std::vector<std::string> controller_names() { return {"pid", "dobapc"}; }
+std::vector<std::string> plant_names() { return {"reduced"}; }
+
+std::unique_ptr<Controller> make_controller(const Scenario& sc, const std::string& name) {
+  if (name == "pid") return std::make_unique<Pid>(sc.pid);
+  if (name == "dobapc") return std::make_unique<Dobapc>(sc.dobapc);
+  throw ScenarioError(fmt::format("unknown controller '{}' (known: {})", name, fmt::join(controller_names(), ", ")));
+}
+
+std::unique_ptr<Plant> make_plant(const Scenario& sc) {
+  if (sc.plant_model == "reduced") {
+    return std::make_unique<ReducedPlant>(sc.reduced, sc.initial, sc.load_force_n, sc.load_lever_arm_m);
+  }
+  throw ScenarioError(fmt::format("unknown plant model '{}' (known: {})", sc.plant_model, fmt::join(plant_names(), ", ")));
+}
+
+}  // namespace cats

@@ -1,0 +1,39 @@
+#include "cats/sim/closed_loop.hpp"
+
+namespace cats {
+
+void ClosedLoop::initial_state(std::span<double> z) const noexcept {
+  plant_.initial_state(z.first(plant_.state_size()));
+  controller_.initial_state(z.subspan(plant_.state_size(), controller_.state_size()));
+}
+
+void ClosedLoop::state_scale(std::span<double> scale) const noexcept {
+  plant_.state_scale(scale.first(plant_.state_size()));
+  controller_.state_scale(scale.subspan(plant_.state_size(), controller_.state_size()));
+}
+
+double ClosedLoop::applied_command(double t_s, std::span<const double> z) const noexcept {
+  if (mode_ == ControlMode::sampled) return held_u_v_;
+  const Measurement y = plant_.measure(t_s, plant_part(z));
+  return limit_command(controller_.command(controller_part(z), y, reference_at(reference_, t_s)), limit_v_);
+}
+
+void ClosedLoop::rhs(double t_s, std::span<const double> z, std::span<double> dz) const noexcept {
+  const std::size_t n = plant_.state_size();
+  const std::size_t m = controller_.state_size();
+  const auto xp = z.first(n);
+  const auto xc = z.subspan(n, m);
+  const auto dxc = dz.subspan(n, m);
+  double u_v = held_u_v_;
+  if (mode_ == ControlMode::continuous) {
+    const Measurement y = plant_.measure(t_s, xp);
+    const Reference r = reference_at(reference_, t_s);
+    u_v = limit_command(controller_.command(xc, y, r), limit_v_);
+    controller_.derivative(xc, y, r, u_v, dxc);
+  } else {
+    for (double& d : dxc) d = 0.0;
+  }
+  plant_.derivative(t_s, xp, u_v, dz.first(n));
+}
+
+}  // namespace cats

@@ -1,0 +1,66 @@
+#include "cats/sim/metrics.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <stdexcept>
+
+#include <fmt/format.h>
+
+namespace cats {
+namespace {
+
+struct Stats {
+  double max_abs = 0.0;
+  double sum_sq = 0.0;
+  std::size_t count = 0;
+  void add(double v) {
+    max_abs = std::max(max_abs, std::abs(v));
+    sum_sq += v * v;
+    ++count;
+  }
+  [[nodiscard]] double rms() const { return count ? std::sqrt(sum_sq / static_cast<double>(count)) : 0.0; }
+};
+
+}  // namespace
+
+Metrics compute_metrics(const Trajectory& trajectory, std::size_t first_signal_column) {
+  const std::size_t t_col = trajectory.column("t_s");
+  const std::size_t e_col = trajectory.column("error_m");
+  const std::size_t u_col = trajectory.column("u_v");
+  const std::size_t cols = trajectory.columns.size();
+  Stats error, error_settled, u;
+  std::vector<Stats> sig(cols - first_signal_column), sig_settled(cols - first_signal_column);
+  for (std::size_t row = 0; row < trajectory.rows(); ++row) {
+    const bool settled = trajectory.at(row, t_col) >= kSettleTime_s;
+    error.add(trajectory.at(row, e_col));
+    u.add(trajectory.at(row, u_col));
+    if (settled) error_settled.add(trajectory.at(row, e_col));
+    for (std::size_t c = first_signal_column; c < cols; ++c) {
+      sig[c - first_signal_column].add(trajectory.at(row, c));
+      if (settled) sig_settled[c - first_signal_column].add(trajectory.at(row, c));
+    }
+  }
+  Metrics out = {
+      {"max_abs_error_m", error.max_abs},
+      {"rms_error_m", error.rms()},
+      {"max_abs_error_after_0p3s_m", error_settled.max_abs},
+      {"rms_error_after_0p3s_m", error_settled.rms()},
+      {"max_abs_u_v", u.max_abs},
+      {"rms_u_v", u.rms()},
+  };
+  for (std::size_t c = first_signal_column; c < cols; ++c) {
+    const std::string& name = trajectory.columns[c];
+    out.emplace_back("max_abs_" + name, sig[c - first_signal_column].max_abs);
+    out.emplace_back("max_abs_" + name + "_after_0p3s", sig_settled[c - first_signal_column].max_abs);
+  }
+  return out;
+}
+
+double metric(const Metrics& metrics, std::string_view name) {
+  for (const auto& [key, value] : metrics) {
+    if (key == name) return value;
+  }
+  throw std::out_of_range(fmt::format("no metric '{}'", name));
+}
+
+}  // namespace cats

@@ -1,0 +1,248 @@
+#include "cats/sim/simulate.hpp"
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <limits>
+#include <stdexcept>
+
+#include <boost/numeric/odeint.hpp>
+#include <fmt/format.h>
+
+namespace cats {
+namespace odeint = boost::numeric::odeint;
+using State = std::vector<double>;
+
+std::size_t Trajectory::column(std::string_view name) const {
+  const auto it = std::find(columns.begin(), columns.end(), name);
+  if (it == columns.end()) throw std::out_of_range(fmt::format("no column '{}' in trajectory", name));
+  return static_cast<std::size_t>(it - columns.begin());
+}
+
+bool Trajectory::has_column(std::string_view name) const noexcept {
+  return std::find(columns.begin(), columns.end(), name) != columns.end();
+}
+
+std::vector<double> Trajectory::column_values(std::string_view name) const {
+  const std::size_t c = column(name);
+  std::vector<double> out(rows());
+  for (std::size_t r = 0; r < out.size(); ++r) out[r] = at(r, c);
+  return out;
+}
+
+namespace {
+
+// Error norm of the adaptive method: each component against abs_tol·scale_i + rel_tol·|z_i|,
+// so that metres, pascals and newton-metres are weighed by their own typical size.
+struct ScaledErrorChecker {
+  using value_type = double;
+  using algebra_type = odeint::range_algebra;
+  using operations_type = odeint::default_operations;
+
+  State scale;
+  double abs_tol = 1e-8;
+  double rel_tol = 1e-8;
+
+  template <class St, class Deriv, class Err, class Time>
+  double error(algebra_type& /*algebra*/, const St& x_old, const Deriv& /*dxdt*/, Err& x_err, Time /*dt*/) const {
+    double worst = 0.0;
+    for (std::size_t i = 0; i < x_err.size(); ++i) {
+      worst = std::max(worst, std::abs(x_err[i]) / (abs_tol * scale[i] + rel_tol * std::abs(x_old[i])));
+    }
+    return worst;
+  }
+};
+
+using Dopri5 = odeint::runge_kutta_dopri5<State>;
+using ControlledDopri5 =
+    odeint::controlled_runge_kutta<Dopri5, ScaledErrorChecker, odeint::default_step_adjuster<double, double>,
+                                   odeint::initially_resizer, odeint::explicit_error_stepper_fsal_tag>;
+
+class Run {
+ public:
+  Run(const ClosedLoop& loop, const SimulationSettings& s) : loop_(loop), s_(s) {}
+
+  // Checks z after an accepted step; fills error_ when the run must stop.
+  bool healthy(double t, const State& z) {
+    std::string_view why;
+    const bool finite = std::all_of(z.begin(), z.end(), [](double v) { return std::isfinite(v); });
+    if (!finite) why = "non-finite state";
+    if (finite && !loop_.plant().diverged(loop_.plant_part(z), why)) return true;
+    error_ = fmt::format("diverged at t = {:.6g} s ({}):", t, why);
+    for (std::size_t i = 0; i < z.size(); ++i) error_ += fmt::format(" {} = {:.6g}", names_[i], z[i]);
+    return false;
+  }
+
+  void set_names(std::vector<std::string> names) { names_ = std::move(names); }
+  [[nodiscard]] const std::string& error() const { return error_; }
+  [[nodiscard]] std::size_t steps() const { return steps_; }
+
+  // Integrates z from t to exactly t_end. Returns false with error() set on failure.
+  bool rk4(State& z, double& t, double t_end) {
+    const double h = s_.integrator.step_s;
+    while (t < t_end) {
+      const double remaining = t_end - t;
+      const bool landing = remaining <= h * (1.0 + 1e-9);
+      const double dt = landing ? remaining : h;
+      rk4_.do_step(loop_, z, t, dt);
+      t = landing ? t_end : t + dt;
+      ++steps_;
+      if (!healthy(t, z)) return false;
+    }
+    return true;
+  }
+
+  bool dopri5(State& z, double& t, double t_end) {
+    const double max_step = s_.integrator.max_step_s;
+    while (t < t_end) {
+      const double remaining = t_end - t;
+      const bool landing = dt_ >= remaining;
+      double dt = landing ? remaining : dt_;
+      double t_try = t;
+      const auto result = dopri5_.try_step(loop_, z, t_try, dt);
+      if (result == odeint::success) {
+        t = landing ? t_end : t_try;
+        if (!landing) dt_ = std::min(dt, max_step);
+        ++steps_;
+        if (!healthy(t, z)) return false;
+      } else {
+        dt_ = dt;
+        if (dt_ < 1e-14 * (1.0 + t)) {
+          error_ = fmt::format("step size underflow at t = {:.6g} s (dt = {:.3g} s)", t, dt_);
+          return false;
+        }
+      }
+    }
+    return true;
+  }
+
+  void init_dopri5(const State& scale) {
+    ScaledErrorChecker checker{scale, s_.integrator.abs_tol, s_.integrator.rel_tol};
+    dopri5_ = ControlledDopri5(checker, odeint::default_step_adjuster<double, double>(s_.integrator.max_step_s));
+    dt_ = std::min(s_.integrator.step_s, s_.integrator.max_step_s);
+  }
+
+  // The right-hand side jumped (a new sample): the stored first-same-as-last derivative is stale.
+  void discontinuity() { dopri5_.reset(); }
+
+ private:
+  const ClosedLoop& loop_;
+  const SimulationSettings& s_;
+  odeint::runge_kutta4<State> rk4_;
+  ControlledDopri5 dopri5_;
+  double dt_ = 0.0;
+  std::size_t steps_ = 0;
+  std::string error_;
+  std::vector<std::string> names_;
+};
+
+void validate(const SimulationSettings& s) {
+  auto positive = [](double v, const char* what) {
+    if (!(v > 0.0) || !std::isfinite(v)) throw std::invalid_argument(fmt::format("{} must be positive, got {}", what, v));
+  };
+  positive(s.duration_s, "duration_s");
+  positive(s.output_period_s, "output_period_s");
+  positive(s.command_limit_v, "command_limit_v");
+  positive(s.integrator.step_s, "integrator step_s");
+  positive(s.integrator.max_step_s, "integrator max_step_s");
+  positive(s.integrator.rel_tol, "integrator rel_tol");
+  positive(s.integrator.abs_tol, "integrator abs_tol");
+  if (s.mode == ControlMode::sampled) positive(s.sample_period_s, "sample_period_s");
+}
+
+std::vector<double> output_times(double duration, double period) {
+  std::vector<double> times;
+  const auto n = static_cast<std::size_t>(std::floor(duration / period * (1.0 + 1e-12)));
+  times.reserve(n + 2);
+  for (std::size_t m = 0; m <= n; ++m) times.push_back(std::min(static_cast<double>(m) * period, duration));
+  if (times.back() < duration * (1.0 - 1e-12)) times.push_back(duration);
+  return times;
+}
+
+}  // namespace
+
+SimulationResult simulate(const Plant& plant, const Controller& controller, const Signal& reference_m,
+                          const SimulationSettings& settings, const ProgressFn& progress) {
+  validate(settings);
+  const auto wall_start = std::chrono::steady_clock::now();
+  const bool sampled = settings.mode == ControlMode::sampled;
+  ClosedLoop loop(plant, controller, reference_m, settings.command_limit_v, settings.mode);
+
+  const std::size_t n = plant.state_size();
+  const std::size_t m = controller.state_size();
+  State z(n + m);
+  State scale(n + m);
+  loop.initial_state(z);
+  loop.state_scale(scale);
+
+  SimulationResult result;
+  for (auto name : plant.state_names()) result.state_names.emplace_back(name);
+  for (auto name : controller.state_names()) result.state_names.emplace_back(name);
+
+  Trajectory& traj = result.trajectory;
+  traj.columns = {"t_s", "xd_m", "x_m", "v_mps", "p1_pa", "p2_pa", "u_v", "load_torque_nm", "error_m"};
+  const auto signal_names = controller.signal_names();
+  for (auto name : signal_names) traj.columns.emplace_back(name);
+  const std::vector<double> outputs = output_times(settings.duration_s, settings.output_period_s);
+  traj.values.reserve(outputs.size() * traj.columns.size());
+  std::vector<double> signal_values(signal_names.size());
+
+  Run run(loop, settings);
+  run.set_names(result.state_names);
+  if (settings.integrator.method == IntegratorMethod::dopri5) run.init_dopri5(scale);
+
+  const double ts = settings.sample_period_s;
+  const double eps = 1e-9 * std::min(settings.output_period_s, sampled ? ts : settings.output_period_s);
+  double t = 0.0;
+  std::size_t next_output = 0;
+  std::size_t next_sample = 0;
+  double held_u_v = 0.0;
+  bool ok = true;
+  while (true) {
+    const auto xp = loop.plant_part(z);
+    const auto xc_const = loop.controller_part(z);
+    const bool at_sample = sampled && static_cast<double>(next_sample) * ts <= t + eps;
+    const bool at_output = next_output < outputs.size() && outputs[next_output] <= t + eps;
+    Measurement y{};
+    Reference r{};
+    if (at_sample || at_output) {
+      y = plant.measure(t, xp);
+      r = reference_at(reference_m, t);
+    }
+    if (at_sample) {
+      held_u_v = limit_command(controller.command(xc_const, y, r), settings.command_limit_v);
+      loop.hold(held_u_v);
+    }
+    if (at_output) {
+      const double u = sampled ? held_u_v : loop.applied_command(t, z);
+      controller.signals(xc_const, y, r, signal_values);
+      for (double v : {t, r.x_m, y.x_m, y.v_mps, y.p1_pa, y.p2_pa, u, plant.load_torque_nm(t), y.x_m - r.x_m}) {
+        traj.values.push_back(v);
+      }
+      traj.values.insert(traj.values.end(), signal_values.begin(), signal_values.end());
+      ++next_output;
+      if (progress) progress(t / settings.duration_s);
+    }
+    if (at_sample) {
+      std::span<double> xc(z.data() + n, m);
+      controller.advance(xc, y, r, held_u_v, ts);
+      ++next_sample;
+      run.discontinuity();
+    }
+    if (next_output == outputs.size()) break;
+    double t_next = outputs[next_output];
+    if (sampled) t_next = std::min(t_next, static_cast<double>(next_sample) * ts);
+    ok = settings.integrator.method == IntegratorMethod::rk4 ? run.rk4(z, t, t_next) : run.dopri5(z, t, t_next);
+    if (!ok) break;
+  }
+
+  result.complete = ok;
+  result.error = ok ? std::string() : run.error();
+  result.end_time_s = t;
+  result.final_state = z;
+  result.steps = run.steps();
+  result.wall_time_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - wall_start).count();
+  return result;
+}
+
+}  // namespace cats
