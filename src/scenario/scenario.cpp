@@ -10,155 +10,52 @@
 #include <fmt/ranges.h>
 #include <toml++/toml.h>
 
+#include "section.hpp"
+
 namespace cats {
 namespace {
+using detail::Range;
+using detail::Section;
+using detail::section;
+using detail::parse_reduced;
+using detail::parse_signal;
 
-enum class Range { finite, positive, non_negative };
-
-std::string describe_node(const toml::node& n) {
-  std::ostringstream os;
-  if (n.is_string()) {
-    os << '"' << n.value_or(std::string()) << '"';
-  } else if (n.is_table()) {
-    os << "a table";
-  } else if (n.is_array()) {
-    os << "an array";
-  } else {
-    n.visit([&os](auto&& v) { os << v; });
+void apply_override(toml::table& root, const std::string& text) {
+  const auto eq = text.find('=');
+  if (eq == std::string::npos || eq == 0) {
+    throw ScenarioError(fmt::format("--set {}: expected section.key=value", text));
   }
-  return os.str();
+  const std::string path = text.substr(0, eq);
+  const std::string value = text.substr(eq + 1);
+  toml::table parsed;
+  try {
+    parsed = toml::parse("v = " + value);
+  } catch (const toml::parse_error&) {
+    // A bare word is taken as a string, so that --set control.mode=sampled works.
+    try {
+      parsed = toml::parse("v = \"" + value + "\"");
+    } catch (const toml::parse_error& e) {
+      throw ScenarioError(fmt::format("--set {}: cannot read value '{}': {}", path, value, e.description()));
+    }
+  }
+  toml::table* target = &root;
+  std::string_view rest = path;
+  for (auto dot = rest.find('.'); dot != std::string_view::npos; dot = rest.find('.')) {
+    const std::string part(rest.substr(0, dot));
+    rest.remove_prefix(dot + 1);
+    toml::node* n = target->get(part);
+    if (!n) n = &target->insert_or_assign(part, toml::table{}).first->second;
+    if (!n->is_table()) throw ScenarioError(fmt::format("--set {}: '{}' is not a table", path, part));
+    target = n->as_table();
+  }
+  if (rest.empty() || target == &root) throw ScenarioError(fmt::format("--set {}: expected section.key=value", path));
+  const std::string key(rest);
+  parsed.get("v")->visit([&](auto&& v) { target->insert_or_assign(key, v); });
 }
 
-// One [section] of the file: typed getters that remember which keys were read, and a finish()
-// that rejects the rest. Every error names file, line, section.key and what was expected.
-class Section {
- public:
-  Section(const toml::table* table, std::string name, const std::string& file)
-      : table_(table), name_(std::move(name)), file_(file) {}
+}  // namespace
 
-  [[nodiscard]] bool present() const { return table_ != nullptr; }
-  [[nodiscard]] bool has(std::string_view key) const { return table_ && table_->get(key); }
-
-  [[noreturn]] void fail(std::string_view key, const std::string& message) const {
-    const toml::node* n = table_ ? table_->get(key) : nullptr;
-    throw ScenarioError(fmt::format("{}: {}.{}: {}", where(n), name_, key, message));
-  }
-
-  [[noreturn]] void expected(std::string_view key, const std::string& what) const {
-    const toml::node* n = table_->get(key);
-    fail(key, fmt::format("expected {}, got {}", what, describe_node(*n)));
-  }
-
-  double number(std::string_view key, double def, Range range = Range::finite) {
-    const toml::node* n = take(key);
-    if (!n) return def;
-    if (!n->is_number()) expected(key, fmt::format("a number ({})", range_text(range)));
-    const double v = n->value<double>().value_or(std::numeric_limits<double>::quiet_NaN());
-    check_range(key, v, range);
-    return v;
-  }
-
-  std::optional<double> optional_number(std::string_view key, Range range = Range::finite) {
-    if (!has(key)) {
-      take(key);
-      return std::nullopt;
-    }
-    return number(key, 0.0, range);
-  }
-
-  bool boolean(std::string_view key, bool def) {
-    const toml::node* n = take(key);
-    if (!n) return def;
-    if (!n->is_boolean()) expected(key, "true or false");
-    return n->value_or(def);
-  }
-
-  std::string string(std::string_view key, std::string def) {
-    const toml::node* n = take(key);
-    if (!n) return def;
-    if (!n->is_string()) expected(key, "a string");
-    return n->value_or(def);
-  }
-
-  std::string choice(std::string_view key, std::string def, const std::vector<std::string>& allowed) {
-    std::string v = string(key, def);
-    if (std::find(allowed.begin(), allowed.end(), v) == allowed.end()) {
-      expected(key, fmt::format("one of {}", fmt::join(allowed, ", ")));
-    }
-    return v;
-  }
-
-  std::vector<double> numbers(std::string_view key, Range range = Range::finite) {
-    const toml::node* n = take(key);
-    if (!n) fail(key, "missing (an array of numbers is required)");
-    const toml::array* arr = n->as_array();
-    if (!arr || arr->empty()) expected(key, "a non-empty array of numbers");
-    std::vector<double> out;
-    for (const toml::node& item : *arr) {
-      if (!item.is_number()) expected(key, "an array of numbers");
-      out.push_back(item.value<double>().value_or(0.0));
-      check_range(key, out.back(), range);
-    }
-    return out;
-  }
-
-  [[nodiscard]] const toml::node* raw(std::string_view key) const { return table_ ? table_->get(key) : nullptr; }
-  void mark(std::string_view key) { used_.emplace(key); }
-
-  void check_range(std::string_view key, double v, Range range) const {
-    const bool ok = std::isfinite(v) && (range == Range::finite || (range == Range::positive && v > 0.0) ||
-                                         (range == Range::non_negative && v >= 0.0));
-    if (!ok) fail(key, fmt::format("expected {}, got {}", range_text(range), v));
-  }
-
-  // Rejects every key not read. Call after all getters.
-  void finish() const {
-    if (!table_) return;
-    for (auto&& [key, node] : *table_) {
-      if (used_.count(key.str())) continue;
-      throw ScenarioError(fmt::format("{}: [{}]: unknown key '{}' (known keys: {})", where(&node), name_, key.str(),
-                                      fmt::join(used_, ", ")));
-    }
-  }
-
-  [[nodiscard]] std::string where(const toml::node* n) const {
-    if (n && n->source().begin.line > 0) return fmt::format("{}:{}", file_, n->source().begin.line);
-    if (n) return fmt::format("{} (--set)", file_);
-    return file_;
-  }
-
-  [[nodiscard]] const std::string& name() const { return name_; }
-
- private:
-  static std::string range_text(Range r) {
-    switch (r) {
-      case Range::positive: return "a finite number > 0";
-      case Range::non_negative: return "a finite number >= 0";
-      case Range::finite: break;
-    }
-    return "a finite number";
-  }
-
-  const toml::node* take(std::string_view key) {
-    used_.emplace(key);
-    return table_ ? table_->get(key) : nullptr;
-  }
-
-  const toml::table* table_;
-  std::string name_;
-  const std::string& file_;
-  std::set<std::string, std::less<>> used_;
-};
-
-Section section(const toml::table& root, std::string_view name, const std::string& file) {
-  const toml::node* n = root.get(name);
-  if (n && !n->is_table()) {
-    const int line = static_cast<int>(n->source().begin.line);
-    throw ScenarioError(fmt::format("{}:{}: [{}] must be a table", file, line, name));
-  }
-  return Section(n ? n->as_table() : nullptr, std::string(name), file);
-}
-
+namespace detail {
 // A load or reference signal. unit is the suffix its value keys carry: "n" or "m".
 Signal parse_signal(Section& sec, const std::string& unit, const std::string& default_type,
                     const std::filesystem::path& base_dir) {
@@ -229,40 +126,7 @@ ReducedParams parse_reduced(Section& sec, ReducedParams p) {
   return p;
 }
 
-void apply_override(toml::table& root, const std::string& text) {
-  const auto eq = text.find('=');
-  if (eq == std::string::npos || eq == 0) {
-    throw ScenarioError(fmt::format("--set {}: expected section.key=value", text));
-  }
-  const std::string path = text.substr(0, eq);
-  const std::string value = text.substr(eq + 1);
-  toml::table parsed;
-  try {
-    parsed = toml::parse("v = " + value);
-  } catch (const toml::parse_error&) {
-    // A bare word is taken as a string, so that --set control.mode=sampled works.
-    try {
-      parsed = toml::parse("v = \"" + value + "\"");
-    } catch (const toml::parse_error& e) {
-      throw ScenarioError(fmt::format("--set {}: cannot read value '{}': {}", path, value, e.description()));
-    }
-  }
-  toml::table* target = &root;
-  std::string_view rest = path;
-  for (auto dot = rest.find('.'); dot != std::string_view::npos; dot = rest.find('.')) {
-    const std::string part(rest.substr(0, dot));
-    rest.remove_prefix(dot + 1);
-    toml::node* n = target->get(part);
-    if (!n) n = &target->insert_or_assign(part, toml::table{}).first->second;
-    if (!n->is_table()) throw ScenarioError(fmt::format("--set {}: '{}' is not a table", path, part));
-    target = n->as_table();
-  }
-  if (rest.empty() || target == &root) throw ScenarioError(fmt::format("--set {}: expected section.key=value", path));
-  const std::string key(rest);
-  parsed.get("v")->visit([&](auto&& v) { target->insert_or_assign(key, v); });
-}
-
-}  // namespace
+}  // namespace detail
 
 Signal load_csv_signal(const std::filesystem::path& file, const std::string& time_column,
                        const std::string& value_column) {
