@@ -1,5 +1,12 @@
 #pragma once
+// The subcommands of `cats`. Each lives in its own cmd_*.cpp and registers itself here.
+#include <filesystem>
+#include <string>
+#include <vector>
+
 #include <CLI/CLI.hpp>
+
+#include "cats/scenario/scenario.hpp"
 
 namespace cats::cli {
 
@@ -9,7 +16,25 @@ inline constexpr int kExitInvalidInput = 2;
 inline constexpr int kExitDiverged = 3;
 inline constexpr int kExitFailure = 4;
 
-void register_commands(CLI::App& app);
-int exit_code();
+void register_run(CLI::App& app);
+void register_compare(CLI::App& app);
+void register_linearize(CLI::App& app);
+
+// The exit status the process returns; a command sets it.
+int& exit_status();
+
+// Runs f, turning ScenarioError into exit 2 and other exceptions into exit 4, with a message.
+void guarded(const std::function<void()>& f);
+
+// The options every scenario command takes.
+struct ScenarioOptions {
+  std::string scenario;
+  std::vector<std::string> overrides;
+  std::string out;
+};
+void add_scenario_options(CLI::App* cmd, ScenarioOptions& o);
+
+// results/<scenario name>/<leaf>
+[[nodiscard]] std::filesystem::path default_out(const Scenario& sc, const std::string& leaf);
 
 }  // namespace cats::cli

@@ -1,1 +1,18 @@
+find_package(GTest REQUIRED)
+include(GoogleTest)
 
+# Every tests/test_*.cpp is one test program; gtest_discover_tests registers each TEST with ctest.
+file(GLOB CATS_TEST_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/test_*.cpp)
+foreach(src ${CATS_TEST_SOURCES})
+  get_filename_component(name ${src} NAME_WE)
+  add_executable(${name} ${src})
+  target_link_libraries(${name} PRIVATE cats::cats GTest::gtest GTest::gtest_main GTest::gmock)
+  target_compile_definitions(${name} PRIVATE
+    CATS_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
+    CATS_CLI="$<IF:$<TARGET_EXISTS:cats_cli>,$<TARGET_FILE:cats_cli>,>")
+  if(TARGET cats_cli)
+    add_dependencies(${name} cats_cli)
+  endif()
+  cats_warnings(${name})
+  gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 600)
+endforeach()

@@ -1,0 +1,55 @@
+// cats run SCENARIO [--controller NAME] [--out DIR]
+#include <iostream>
+
+#include <fmt/format.h>
+
+#include "cats/io/results.hpp"
+#include "cats/run.hpp"
+#include "commands.hpp"
+#include "progress.hpp"
+
+namespace cats::cli {
+namespace {
+
+struct Options : ScenarioOptions {
+  std::string controller;
+};
+
+void cmd_run(const Options& o) {
+  const Scenario sc = load_scenario(o.scenario, o.overrides);
+  const std::string controller = o.controller.empty() ? sc.controller : o.controller;
+  (void)make_controller(sc, controller);  // reject an unknown name before anything is written
+  const std::filesystem::path dir = o.out.empty() ? default_out(sc, controller) : std::filesystem::path(o.out);
+  RunOutput out;
+  {
+    Progress bar(fmt::format("{} {}", sc.name, controller));
+    out = run_scenario(sc, controller, [&bar](double f) { bar(f); });
+  }
+  write_run(dir, sc, out);
+  const bool ok = out.result.complete;
+  if (!ok) {
+    std::cerr << fmt::format("cats: {} on {}: {}\n", controller, sc.file.string(), out.result.error);
+    std::cerr << fmt::format("cats: partial results (to t = {:.6g} s) in {}, marked incomplete\n",
+                             out.result.end_time_s, dir.string());
+  }
+  std::cout << fmt::format("{} / {}: {} in {:.3f} s wall, {} steps\n", sc.name, controller,
+                           ok ? "complete" : "INCOMPLETE", out.result.wall_time_s, out.result.steps);
+  for (const auto& [name, value] : out.metrics) std::cout << fmt::format("  {:<36} {:.6g}\n", name, value);
+  std::cout << fmt::format("results in {}\n", dir.string());
+  if (!ok) exit_status() = kExitDiverged;
+}
+
+}  // namespace
+
+void register_run(CLI::App& app) {
+  static Options o;
+  CLI::App* cmd = app.add_subcommand(
+      "run", "Simulate one scenario with one controller; write DIR/trajectory.csv and DIR/metrics.json.");
+  add_scenario_options(cmd, o);
+  cmd->add_option("--controller", o.controller,
+                  "Controller to run: pid or dobapc (default: [control] controller of the scenario)");
+  cmd->add_option("--out", o.out, "Output folder (default: results/<scenario name>/<controller>)");
+  cmd->callback([] { guarded([] { cmd_run(o); }); });
+}
+
+}  // namespace cats::cli
