@@ -32,6 +32,11 @@ void Dobapc::state_scale(std::span<double> scale) const noexcept {
 }
 
 Dobapc::Terms Dobapc::terms(std::span<const double> xc, const Measurement& y, const Reference& r) const noexcept {
+  return terms_with_acceleration(xc, y, r, std::numeric_limits<double>::quiet_NaN());
+}
+
+Dobapc::Terms Dobapc::terms_with_acceleration(std::span<const double> xc, const Measurement& y, const Reference& r,
+                                              double x2_dot_given) const noexcept {
   const ReducedParams& m = p_.model;
   const double J = m.inertia_kg_m2;
   const double A = m.piston_area_m2;
@@ -69,7 +74,10 @@ Dobapc::Terms Dobapc::terms(std::span<const double> xc, const Measurement& y, co
   // velocity: the estimate is noise-free, has no filter lag, and carries the T̂ and B̂ that the
   // adaptation has learned. A differentiated signal would add a lag inside the fastest loop,
   // and a true-model acceleration would need T and B, which the controller cannot know.
-  const double x2_dot = k.x2_hat_dot;
+  // (x2_dot_given is NaN unless an oracle supplies the true acceleration.)
+  double x2_dot = k.x2_hat_dot;
+  if (p_.acceleration == AccelerationSource::none) x2_dot = 0.0;
+  if (!std::isnan(x2_dot_given)) x2_dot = x2_dot_given;
   k.s_dot = x2_dot - r.a_mps2 + p_.lambda * k.e_dot;
   k.y3_dot = (L / J * k.t_hat_dot + x2_dot / J * b_hat + x2 / J * k.b_hat_dot + r.j_mps3 -
               p_.lambda * (x2_dot - r.a_mps2) - p_.eta1 * k.s_dot) /

@@ -276,6 +276,9 @@ Scenario load_scenario(const std::filesystem::path& file, const std::vector<std:
   d.t_max_nm = dob.optional_number("t_max_nm");
   d.b_min_n_m_s = dob.optional_number("b_min_n_m_s");
   d.b_max_n_m_s = dob.optional_number("b_max_n_m_s");
+  d.acceleration = dob.choice("acceleration_source", "observer", {"observer", "none"}) == "none"
+                       ? AccelerationSource::none
+                       : AccelerationSource::observer;
   d.min_valve_pressure_drop_pa = dob.number("min_valve_pressure_drop_pa", d.min_valve_pressure_drop_pa, Range::positive);
   // The controller's nominal model: the plant's parameters unless [dobapc.model] says otherwise.
   dob.mark("model");

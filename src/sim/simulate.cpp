@@ -79,13 +79,14 @@ class Run {
 
   // Integrates z from t to exactly t_end. Returns false with error() set on failure.
   bool rk4(State& z, double& t, double t_end) {
-    const double h = s_.integrator.step_s;
-    while (t < t_end) {
-      const double remaining = t_end - t;
-      const bool landing = remaining <= h * (1.0 + 1e-9);
-      const double dt = landing ? remaining : h;
+    // Equal steps no longer than step_s that end exactly on t_end (an output or sample instant).
+    const double t0 = t;
+    const double span = t_end - t0;
+    const auto n = static_cast<std::size_t>(std::max(1.0, std::ceil(span / s_.integrator.step_s * (1.0 - 1e-9))));
+    const double dt = span / static_cast<double>(n);
+    for (std::size_t i = 1; i <= n; ++i) {
       rk4_.do_step(loop_, z, t, dt);
-      t = landing ? t_end : t + dt;
+      t = i == n ? t_end : t0 + static_cast<double>(i) * dt;
       ++steps_;
       if (!healthy(t, z)) return false;
     }

@@ -18,6 +18,12 @@
 
 namespace cats {
 
+// How ẏ3 (needed by eq. 24) gets the acceleration ẋ2, which no sensor measures.
+enum class AccelerationSource {
+  observer,  // ẋ2 ≈ dx̂2/dt, the right-hand side of eq. (9): the default, and the one that is stable
+  none,      // ẋ2 ≈ 0 in ẏ3 (a plausible shortcut; kept to show that it destabilises the loop)
+};
+
 struct DobapcParams {
   // Table 2.
   double beta1 = 1.25e12;
@@ -40,6 +46,7 @@ struct DobapcParams {
   // R is never taken below √(this pressure drop), so u stays finite when P1 reaches Ps or Pt.
   // 1 bar is our assumption; the ±10 V valve limit bounds u anyway.
   double min_valve_pressure_drop_pa = 1e5;
+  AccelerationSource acceleration = AccelerationSource::observer;
   // The controller's nominal model (Table 1 by default, the plant's values in a scenario).
   ReducedParams model;
 };
@@ -77,6 +84,10 @@ class Dobapc final : public Controller {
                std::span<double> out) const noexcept override;
 
   [[nodiscard]] Terms terms(std::span<const double> xc, const Measurement& y, const Reference& r) const noexcept;
+  // The same with ẋ2 in ẏ3 given explicitly: with the true acceleration this is the controller
+  // of the paper's proof (eq. 25 holds exactly); tests use it as an oracle.
+  [[nodiscard]] Terms terms_with_acceleration(std::span<const double> xc, const Measurement& y, const Reference& r,
+                                              double x2_dot) const noexcept;
   [[nodiscard]] const DobapcParams& params() const noexcept { return p_; }
   [[nodiscard]] double t_min_nm() const noexcept { return t_min_; }
   [[nodiscard]] double t_max_nm() const noexcept { return t_max_; }
