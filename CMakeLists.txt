@@ -79,3 +79,20 @@ write_basic_package_version_file(${PROJECT_BINARY_DIR}/catsConfigVersion.cmake
 install(FILES ${PROJECT_BINARY_DIR}/catsConfig.cmake ${PROJECT_BINARY_DIR}/catsConfigVersion.cmake
   DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/cats)
 install(DIRECTORY scenarios DESTINATION ${CMAKE_INSTALL_DATADIR}/cats)
+
+# The install tree works for a project outside ours: install into a fresh prefix under the
+# build tree, then configure, build and run tests/package against it with find_package(cats).
+if(CATS_BUILD_TESTS)
+  add_test(NAME package_find_package
+    COMMAND ${CMAKE_COMMAND}
+      -DCATS_BUILD_DIR=${PROJECT_BINARY_DIR}
+      -DCATS_SOURCE_DIR=${PROJECT_SOURCE_DIR}
+      -DWORK_DIR=${PROJECT_BINARY_DIR}/package_test
+      -DCXX_COMPILER=${CMAKE_CXX_COMPILER}
+      -DBUILD_TYPE=$<CONFIG>
+      -DLIBDIR=${CMAKE_INSTALL_LIBDIR}
+      -DINCLUDEDIR=${CMAKE_INSTALL_INCLUDEDIR}
+      -DDATADIR=${CMAKE_INSTALL_DATADIR}
+      -P ${PROJECT_SOURCE_DIR}/tests/package/run_package_test.cmake)
+  set_tests_properties(package_find_package PROPERTIES TIMEOUT 600 LABELS package)
+endif()

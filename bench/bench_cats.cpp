@@ -1,0 +1,156 @@
+// Timings of the pieces the integrator calls millions of times per run, and of whole runs.
+//
+//   build/bench/bench_cats                               all of them
+//   build/bench/bench_cats --benchmark_filter=Paper      only the scenario runs
+//
+// The scenario runs read scenarios/paper.toml from the source tree (CATS_SOURCE_DIR) or from
+// the directory in the environment variable CATS_SCENARIO_DIR.
+#include <array>
+#include <cstdlib>
+#include <filesystem>
+#include <string>
+
+#include <benchmark/benchmark.h>
+
+#include "cats/control/dobapc.hpp"
+#include "cats/control/pid.hpp"
+#include "cats/plant/reduced.hpp"
+#include "cats/run.hpp"
+#include "cats/scenario/scenario.hpp"
+#include "cats/sim/closed_loop.hpp"
+
+namespace {
+
+// A point in the middle of the paper's run: small displacement, moving, P1 holding the load.
+constexpr std::array<double, 3> kPlantState{1e-5, 2e-4, 3.0e6};
+constexpr double kTime_s = 2.3;  // past t = 1 s, so the load is the sine branch of eq. (28)
+
+cats::ReducedPlant paper_plant() {
+  return cats::ReducedPlant(cats::ReducedParams{}, cats::ReducedInitialState{}, cats::Signal::paper_load(), 5.0);
+}
+
+cats::Measurement paper_measurement() {
+  return {kTime_s, kPlantState[0], kPlantState[1], kPlantState[2], cats::ReducedParams{}.passive_pressure_pa};
+}
+
+void BM_ReducedPlantDerivative(benchmark::State& state) {
+  const cats::ReducedPlant plant = paper_plant();
+  std::array<double, 3> x = kPlantState;
+  std::array<double, 3> dxdt{};
+  double t = kTime_s;
+  double u = 0.5;
+  for (auto _ : state) {
+    benchmark::DoNotOptimize(x);
+    benchmark::DoNotOptimize(t);
+    benchmark::DoNotOptimize(u);
+    plant.derivative(t, x, u, dxdt);
+    benchmark::DoNotOptimize(dxdt);
+  }
+}
+BENCHMARK(BM_ReducedPlantDerivative);
+
+// One controller evaluation as the continuous loop does it: command, then memory rates.
+void controller_step(benchmark::State& state, const cats::Controller& controller) {
+  std::array<double, cats::kMaxControllerStates> xc_storage{};
+  std::array<double, cats::kMaxControllerStates> dxc_storage{};
+  const std::span<double> xc(xc_storage.data(), controller.state_size());
+  const std::span<double> dxc(dxc_storage.data(), controller.state_size());
+  controller.initial_state(xc);
+  cats::Measurement y = paper_measurement();
+  cats::Reference r{};
+  for (auto _ : state) {
+    benchmark::DoNotOptimize(xc_storage);
+    benchmark::DoNotOptimize(y);
+    benchmark::DoNotOptimize(r);
+    const double u = cats::limit_command(controller.command(xc, y, r), 10.0);
+    controller.derivative(xc, y, r, u, dxc);
+    benchmark::DoNotOptimize(u);
+    benchmark::DoNotOptimize(dxc_storage);
+  }
+}
+
+void BM_PidStep(benchmark::State& state) {
+  const cats::Pid pid(cats::PidParams{});
+  controller_step(state, pid);
+}
+BENCHMARK(BM_PidStep);
+
+void BM_DobapcStep(benchmark::State& state) {
+  const cats::Dobapc dobapc(cats::DobapcParams{});
+  controller_step(state, dobapc);
+}
+BENCHMARK(BM_DobapcStep);
+
+// The closed-loop right-hand side: measure, reference, command, controller rates, plant rates,
+// all through the virtual interfaces, as the integrator sees it.
+void closed_loop_rhs(benchmark::State& state, const cats::Controller& controller) {
+  const cats::ReducedPlant plant = paper_plant();
+  const cats::Signal reference = cats::Signal::constant(0.0);
+  const cats::ClosedLoop loop(plant, controller, reference, 10.0, cats::ControlMode::continuous);
+  std::array<double, 3 + cats::kMaxControllerStates> z_storage{};
+  std::array<double, 3 + cats::kMaxControllerStates> dz_storage{};
+  const std::span<double> z(z_storage.data(), loop.size());
+  const std::span<double> dz(dz_storage.data(), loop.size());
+  loop.initial_state(z);
+  for (std::size_t i = 0; i < kPlantState.size(); ++i) z[i] = kPlantState[i];
+  double t = kTime_s;
+  for (auto _ : state) {
+    benchmark::DoNotOptimize(z_storage);
+    benchmark::DoNotOptimize(t);
+    loop.rhs(t, z, dz);
+    benchmark::DoNotOptimize(dz_storage);
+  }
+}
+
+void BM_ClosedLoopRhs_Pid(benchmark::State& state) {
+  const cats::Pid pid(cats::PidParams{});
+  closed_loop_rhs(state, pid);
+}
+BENCHMARK(BM_ClosedLoopRhs_Pid);
+
+void BM_ClosedLoopRhs_Dobapc(benchmark::State& state) {
+  const cats::Dobapc dobapc(cats::DobapcParams{});
+  closed_loop_rhs(state, dobapc);
+}
+BENCHMARK(BM_ClosedLoopRhs_Dobapc);
+
+std::filesystem::path scenario_dir() {
+  if (const char* dir = std::getenv("CATS_SCENARIO_DIR")) return dir;
+  return std::filesystem::path(CATS_SOURCE_DIR) / "scenarios";
+}
+
+// The paper scenario, read once; each iteration is one complete 10 s run with its metrics.
+void BM_PaperScenario(benchmark::State& state, const std::string& controller, cats::IntegratorMethod method) {
+  cats::Scenario scenario;
+  try {
+    scenario = cats::load_scenario(scenario_dir() / "paper.toml");
+  } catch (const std::exception& e) {
+    state.SkipWithError(e.what());
+    return;
+  }
+  scenario.sim.integrator.method = method;
+  if (method == cats::IntegratorMethod::rk4) scenario.sim.integrator.step_s = 1e-5;
+  std::size_t steps = 0;
+  for (auto _ : state) {
+    cats::RunOutput run = cats::run_scenario(scenario, controller);
+    if (!run.result.complete) {
+      state.SkipWithError(run.result.error.c_str());
+      break;
+    }
+    steps = run.result.steps;
+    benchmark::DoNotOptimize(run);
+  }
+  state.counters["steps"] = static_cast<double>(steps);
+}
+BENCHMARK_CAPTURE(BM_PaperScenario, pid_rk4, std::string("pid"), cats::IntegratorMethod::rk4)
+    ->Unit(benchmark::kMillisecond);
+BENCHMARK_CAPTURE(BM_PaperScenario, pid_dopri5, std::string("pid"), cats::IntegratorMethod::dopri5)
+    ->Unit(benchmark::kMillisecond);
+BENCHMARK_CAPTURE(BM_PaperScenario, dobapc_rk4, std::string("dobapc"), cats::IntegratorMethod::rk4)
+    ->Unit(benchmark::kMillisecond);
+BENCHMARK_CAPTURE(BM_PaperScenario, dobapc_dopri5, std::string("dobapc"), cats::IntegratorMethod::dopri5)
+    ->Unit(benchmark::kMillisecond);
+
+}  // namespace
+
+BENCHMARK_MAIN();
