@@ -204,8 +204,8 @@ Scenario load_scenario(const std::filesystem::path& file, const std::vector<std:
                                                                "control",  "pid",     "dobapc",  "integrator"};
   for (auto&& [key, node] : root) {
     if (!kSections.count(key.str())) {
-      throw ScenarioError(fmt::format("{}:{}: unknown section or key '{}' (known sections: {})", fname,
-                                      node.source().begin.line, key.str(), fmt::join(kSections, ", ")));
+      throw ScenarioError(fmt::format("{}: unknown section or key '{}' (known sections: {})", detail::where(fname, &node),
+                                      key.str(), fmt::join(kSections, ", ")));
     }
   }
 

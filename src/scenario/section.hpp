@@ -33,6 +33,14 @@ inline std::string describe_node(const toml::node& n) {
   return os.str();
 }
 
+// "file:line" for a node read from the file; "file (--set)" for one an override put there
+// (toml++ does not copy source positions, so those have line 0); "file" without a node.
+inline std::string where(const std::string& file, const toml::node* n) {
+  if (n && n->source().begin.line > 0) return fmt::format("{}:{}", file, n->source().begin.line);
+  if (n) return fmt::format("{} (--set)", file);
+  return file;
+}
+
 // One [section] of the file: typed getters that remember which keys were read, and a finish()
 // that rejects the rest. Every error names file, line, section.key and what was expected.
 class Section {
@@ -125,11 +133,7 @@ class Section {
     }
   }
 
-  [[nodiscard]] std::string where(const toml::node* n) const {
-    if (n && n->source().begin.line > 0) return fmt::format("{}:{}", file_, n->source().begin.line);
-    if (n) return fmt::format("{} (--set)", file_);
-    return file_;
-  }
+  [[nodiscard]] std::string where(const toml::node* n) const { return detail::where(file_, n); }
 
   [[nodiscard]] const std::string& name() const { return name_; }
 
@@ -157,8 +161,7 @@ class Section {
 inline Section section(const toml::table& root, std::string_view name, const std::string& file) {
   const toml::node* n = root.get(name);
   if (n && !n->is_table()) {
-    const int line = static_cast<int>(n->source().begin.line);
-    throw ScenarioError(fmt::format("{}:{}: [{}] must be a table", file, line, name));
+    throw ScenarioError(fmt::format("{}: [{}] must be a table", where(file, n), name));
   }
   return Section(n ? n->as_table() : nullptr, std::string(name), file);
 }
