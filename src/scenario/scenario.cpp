@@ -99,7 +99,12 @@ Signal parse_signal(Section& sec, const std::string& unit, const std::string& de
   const std::string value_col = sec.string("value_column", "");
   if (value_col.empty()) sec.fail("value_column", "missing (the CSV column holding the values is required)");
   const std::filesystem::path path = std::filesystem::path(file).is_absolute() ? std::filesystem::path(file) : base_dir / file;
-  return load_csv_signal(path, time_col, value_col);
+  try {
+    return load_csv_signal(path, time_col, value_col);
+  } catch (const ScenarioError& e) {
+    // The CSV's own file and line, prefixed by the scenario key that names it.
+    sec.fail("file", e.what());
+  }
 }
 
 ReducedParams parse_reduced(Section& sec, ReducedParams p) {
