@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 #include <stdexcept>
 
 #include <fmt/format.h>
@@ -18,7 +19,12 @@ struct Stats {
     sum_sq += v * v;
     ++count;
   }
-  [[nodiscard]] double rms() const { return count ? std::sqrt(sum_sq / static_cast<double>(count)) : 0.0; }
+  // Over no samples (a run that stopped before the settle time) there is no value: NaN, which
+  // metrics.json writes as null, rather than a 0 that reads as perfect tracking.
+  [[nodiscard]] double max() const { return count ? max_abs : std::numeric_limits<double>::quiet_NaN(); }
+  [[nodiscard]] double rms() const {
+    return count ? std::sqrt(sum_sq / static_cast<double>(count)) : std::numeric_limits<double>::quiet_NaN();
+  }
 };
 
 }  // namespace
@@ -41,17 +47,17 @@ Metrics compute_metrics(const Trajectory& trajectory, std::size_t first_signal_c
     }
   }
   Metrics out = {
-      {"max_abs_error_m", error.max_abs},
+      {"max_abs_error_m", error.max()},
       {"rms_error_m", error.rms()},
-      {"max_abs_error_after_0p3s_m", error_settled.max_abs},
+      {"max_abs_error_after_0p3s_m", error_settled.max()},
       {"rms_error_after_0p3s_m", error_settled.rms()},
-      {"max_abs_u_v", u.max_abs},
+      {"max_abs_u_v", u.max()},
       {"rms_u_v", u.rms()},
   };
   for (std::size_t c = first_signal_column; c < cols; ++c) {
     const std::string& name = trajectory.columns[c];
-    out.emplace_back("max_abs_" + name, sig[c - first_signal_column].max_abs);
-    out.emplace_back("max_abs_" + name + "_after_0p3s", sig_settled[c - first_signal_column].max_abs);
+    out.emplace_back("max_abs_" + name, sig[c - first_signal_column].max());
+    out.emplace_back("max_abs_" + name + "_after_0p3s", sig_settled[c - first_signal_column].max());
   }
   return out;
 }
