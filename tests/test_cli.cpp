@@ -204,6 +204,9 @@ TEST_F(Cli, DivergingRunExitsThreeWithPartialResults) {
   // When, why, and the whole state.
   EXPECT_THAT(error, AllOf(HasSubstr("diverged at t = "), HasSubstr("P1"), HasSubstr("x_m = "), HasSubstr("v_mps = "),
                            HasSubstr("p1_pa = "), HasSubstr("integral_error_m_s = ")));
+  // It stopped before 0.3 s: there is no settled error to report (null, not 0).
+  EXPECT_TRUE(metrics["max_abs_error_after_0p3s_m"].is_null()) << metrics["max_abs_error_after_0p3s_m"];
+  EXPECT_GT(metrics["max_abs_error_m"].get<double>(), 0.0);
   const double end = metrics["end_time_s"];
   EXPECT_GT(end, 0.0);
   EXPECT_LT(end, 10.0);
