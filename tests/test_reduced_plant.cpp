@@ -5,6 +5,8 @@
 #include <array>
 #include <cmath>
 #include <limits>
+#include <numbers>
+#include <vector>
 
 #include "cats/control/pid.hpp"
 #include "cats/plant/reduced.hpp"
@@ -357,6 +359,34 @@ TEST(ReducedPlantSealed, EnergyRateIsMinusDampingTimesSpeedSquared) {
       }
     }
   }
+}
+
+TEST(ReducedPlantSealed, SmallOscillationRunsAtTheHydraulicNaturalFrequency) {
+  // Linearised eq. (7) with u = 0, Ct = 0, B = 0: ẍ = −ω_h²·x with ω_h² = 2A²L²βe/(J·V0).
+  ReducedParams p;
+  p.leakage_m3_per_s_pa = 0.0;
+  const ReducedPlant plant(p, {0.0, 0.0, p.passive_pressure_pa + 1e4}, Signal::constant(0.0), 5.0);
+  const Pid pid = closed_valve();
+  SimulationSettings s;
+  s.duration_s = 0.2;
+  s.output_period_s = 1e-5;
+  s.integrator.rel_tol = 1e-11;
+  s.integrator.abs_tol = 1e-11;
+  const SimulationResult r = simulate(plant, pid, Signal::constant(0.0), s);
+  ASSERT_TRUE(r.complete) << r.error;
+  const auto t = r.trajectory.column_values("t_s");
+  const auto v = r.trajectory.column_values("v_mps");
+  // Velocity zero crossings (after t = 0, where v starts at 0), linearly interpolated.
+  std::vector<double> crossings;
+  for (std::size_t k = 2; k < v.size(); ++k) {
+    if ((v[k - 1] < 0.0) != (v[k] < 0.0)) crossings.push_back(t[k - 1] + (t[k] - t[k - 1]) * v[k - 1] / (v[k - 1] - v[k]));
+  }
+  ASSERT_GE(crossings.size(), 6u);
+  const double half_periods = static_cast<double>(crossings.size() - 1);
+  const double period = 2.0 * (crossings.back() - crossings.front()) / half_periods;
+  const double a = p.piston_area_m2, l = p.lever_arm_m;
+  const double omega = std::sqrt(2.0 * a * a * l * l * p.bulk_modulus_pa / (p.inertia_kg_m2 * p.initial_volume_m3));
+  EXPECT_NEAR(period, 2.0 * std::numbers::pi / omega, 1e-4 * 2.0 * std::numbers::pi / omega);
 }
 
 TEST(ReducedPlantSymmetry, MirroredStateGivesMirroredRate) {
