@@ -105,6 +105,15 @@ void Dobapc::derivative(std::span<const double> xc, const Measurement& y, const 
   dxc[2] = k.b_hat_dot;
 }
 
+double Dobapc::limited_command_and_derivative(std::span<const double> xc, const Measurement& y, const Reference& r,
+                                              double limit_v, std::span<double> dxc) const noexcept {
+  const Terms k = terms(xc, y, r);
+  dxc[0] = k.x2_hat_dot;
+  dxc[1] = k.t_hat_dot;
+  dxc[2] = k.b_hat_dot;
+  return limit_command(k.u_v, limit_v);
+}
+
 void Dobapc::advance(std::span<double> xc, const Measurement& y, const Reference& r, double u_applied_v,
                      double period_s) const noexcept {
   Controller::advance(xc, y, r, u_applied_v, period_s);

@@ -28,8 +28,7 @@ void ClosedLoop::rhs(double t_s, std::span<const double> z, std::span<double> dz
   if (mode_ == ControlMode::continuous) {
     const Measurement y = plant_.measure(t_s, xp);
     const Reference r = reference_at(reference_, t_s);
-    u_v = limit_command(controller_.command(xc, y, r), limit_v_);
-    controller_.derivative(xc, y, r, u_v, dxc);
+    u_v = controller_.limited_command_and_derivative(xc, y, r, limit_v_, dxc);
   } else {
     for (double& d : dxc) d = 0.0;
   }

@@ -24,6 +24,11 @@ struct Reference {
 // The most memory states a controller may have; sampled mode keeps its scratch on the stack.
 inline constexpr std::size_t kMaxControllerStates = 16;
 
+// The valve's input range: u limited to [−limit_v, limit_v].
+[[nodiscard]] inline double limit_command(double u_v, double limit_v) noexcept {
+  return u_v > limit_v ? limit_v : (u_v < -limit_v ? -limit_v : u_v);
+}
+
 class Controller {
  public:
   virtual ~Controller() = default;
@@ -43,6 +48,13 @@ class Controller {
   virtual void derivative(std::span<const double> xc, const Measurement& y, const Reference& r,
                           double u_applied_v, std::span<double> dxc) const noexcept = 0;
 
+  // Continuous mode in one call: the limited command (returned) and the memory's rate for it.
+  // The default calls command() and derivative(); a controller whose two share their work
+  // overrides it to compute that once.
+  virtual double limited_command_and_derivative(std::span<const double> xc, const Measurement& y,
+                                                const Reference& r, double limit_v,
+                                                std::span<double> dxc) const noexcept;
+
   // Sampled mode: advance the memory over one sample period from the sample at y.
   // Default: forward Euler on derivative().
   virtual void advance(std::span<double> xc, const Measurement& y, const Reference& r,
@@ -53,6 +65,14 @@ class Controller {
   virtual void signals(std::span<const double> /*xc*/, const Measurement& /*y*/, const Reference& /*r*/,
                        std::span<double> /*out*/) const noexcept {}
 };
+
+inline double Controller::limited_command_and_derivative(std::span<const double> xc, const Measurement& y,
+                                                         const Reference& r, double limit_v,
+                                                         std::span<double> dxc) const noexcept {
+  const double u_applied = limit_command(command(xc, y, r), limit_v);
+  derivative(xc, y, r, u_applied, dxc);
+  return u_applied;
+}
 
 inline void Controller::advance(std::span<double> xc, const Measurement& y, const Reference& r,
                                 double u_applied_v, double period_s) const noexcept {

@@ -75,6 +75,8 @@ class Dobapc final : public Controller {
                                const Reference& r) const noexcept override;
   void derivative(std::span<const double> xc, const Measurement& y, const Reference& r,
                   double u_applied_v, std::span<double> dxc) const noexcept override;
+  double limited_command_and_derivative(std::span<const double> xc, const Measurement& y, const Reference& r,
+                                        double limit_v, std::span<double> dxc) const noexcept override;
   // Forward Euler, then T̂ (and B̂ if bounded) put back inside their bounds so that the
   // projection eq. (12) holds after a discrete update too.
   void advance(std::span<double> xc, const Measurement& y, const Reference& r, double u_applied_v,

@@ -16,10 +16,6 @@ enum class ControlMode { continuous, sampled };
   return {r.value, r.d1, r.d2, r.d3};
 }
 
-[[nodiscard]] inline double limit_command(double u_v, double limit_v) noexcept {
-  return u_v > limit_v ? limit_v : (u_v < -limit_v ? -limit_v : u_v);
-}
-
 class ClosedLoop {
  public:
   ClosedLoop(const Plant& plant, const Controller& controller, const Signal& reference_m,
