@@ -51,14 +51,7 @@ class OracleDobapc final : public Controller {
   std::span<const std::string_view> signal_names() const noexcept override { return inner_.signal_names(); }
   void signals(std::span<const double> xc, const Measurement& y, const Reference& r,
                std::span<double> out) const noexcept override {
-    const Dobapc::Terms k = terms(xc, y, r);
-    out[0] = k.s;
-    out[1] = k.y3;
-    out[2] = k.z3;
-    out[3] = xc[0];
-    out[4] = k.x2_tilde;
-    out[5] = xc[1];
-    out[6] = xc[2];
+    Dobapc::write_signals(terms(xc, y, r), xc, out);
   }
 
  private:

@@ -123,7 +123,10 @@ void Dobapc::advance(std::span<double> xc, const Measurement& y, const Reference
 
 void Dobapc::signals(std::span<const double> xc, const Measurement& y, const Reference& r,
                      std::span<double> out) const noexcept {
-  const Terms k = terms(xc, y, r);
+  write_signals(terms(xc, y, r), xc, out);
+}
+
+void Dobapc::write_signals(const Terms& k, std::span<const double> xc, std::span<double> out) noexcept {
   out[0] = k.s;
   out[1] = k.y3;
   out[2] = k.z3;

@@ -85,6 +85,9 @@ class Dobapc final : public Controller {
   void signals(std::span<const double> xc, const Measurement& y, const Reference& r,
                std::span<double> out) const noexcept override;
 
+  // The kSignalNames values of one evaluation.
+  static void write_signals(const Terms& k, std::span<const double> xc, std::span<double> out) noexcept;
+
   [[nodiscard]] Terms terms(std::span<const double> xc, const Measurement& y, const Reference& r) const noexcept;
   // The same with ẋ2 in ẏ3 given explicitly: with the true acceleration this is the controller
   // of the paper's proof (eq. 25 holds exactly); tests use it as an oracle.
