@@ -17,6 +17,8 @@ Dobapc::Dobapc(DobapcParams params) : p_(std::move(params)) {
   t_max_ = p_.t_max_nm.value_or(bound);
   b_min_ = p_.b_min_n_m_s.value_or(-inf);
   b_max_ = p_.b_max_n_m_s.value_or(inf);
+  const double alpha_ts = p_.alpha * p_.sample_period_s;
+  if (p_.discretisation == DobapcDiscretisation::zoh && alpha_ts > 0.0) rho_ = -std::expm1(-alpha_ts) / alpha_ts;
 }
 
 void Dobapc::initial_state(std::span<double> xc) const noexcept {
@@ -43,7 +45,8 @@ Dobapc::Terms Dobapc::terms(std::span<const double> xc, const Measurement& y, co
 
   // eq. (9): observer of x2, and its own estimate of the acceleration ẋ2.
   k.x2_tilde = x2 - x2_hat;
-  k.x2_hat_dot = a * (x3 - p2) - L / J * t_hat - x2 / J * b_hat + p_.alpha * k.x2_tilde;
+  // rho_ = 1 but for zoh sampling, where α_d = rho_·α (dobapc.hpp).
+  k.x2_hat_dot = a * (x3 - p2) - L / J * t_hat - x2 / J * b_hat + rho_ * p_.alpha * k.x2_tilde;
 
   // eq. (15), general reference.
   k.e = x1 - r.x_m;
@@ -53,9 +56,9 @@ Dobapc::Terms Dobapc::terms(std::span<const double> xc, const Measurement& y, co
   // eq. (21) correctors and eq. (11) adaptation, with the projection eq. (12) on T̂.
   const double gamma1 = -L * k.s * p_.beta1 / (p_.beta3 * J);
   const double gamma2 = -x2 * k.s * p_.beta2 / (p_.beta3 * J);
-  double t_rate = -p_.beta1 * L / J * k.x2_tilde + gamma1;
+  double t_rate = -p_.beta1 * L / J * rho_ * k.x2_tilde + gamma1;
   if ((t_hat >= t_max_ && t_rate > 0.0) || (t_hat <= t_min_ && t_rate < 0.0)) t_rate = 0.0;
-  double b_rate = -p_.beta2 * x2 / J * k.x2_tilde + gamma2;
+  double b_rate = -p_.beta2 * x2 / J * rho_ * k.x2_tilde + gamma2;
   if ((b_hat >= b_max_ && b_rate > 0.0) || (b_hat <= b_min_ && b_rate < 0.0)) b_rate = 0.0;
   k.t_hat_dot = t_rate;
   k.b_hat_dot = b_rate;

@@ -201,10 +201,10 @@ Scenario load_scenario(const std::filesystem::path& file, const std::vector<std:
   for (const std::string& o : overrides) apply_override(root, o);
 
   static const std::set<std::string, std::less<>> kSections = {"scenario", "plant",   "initial", "load",      "reference",
-                                                               "control",  "pid",     "dobapc",  "integrator"};
+                                                               "control",  "pid",     "dobapc",  "integrator", "sensors"};
   for (auto&& [key, node] : root) {
     if (!kSections.count(key.str())) {
-      throw ScenarioError(fmt::format("{}:{}: unknown section or key '{}' (known sections: {})", fname,
+      throw UnknownKeyError(fmt::format("{}:{}: unknown section or key '{}' (known sections: {})", fname,
                                       node.source().begin.line, key.str(), fmt::join(kSections, ", ")));
     }
   }
@@ -218,6 +218,8 @@ Scenario load_scenario(const std::filesystem::path& file, const std::vector<std:
   sc.description = meta.string("description", "");
   sc.sim.duration_s = meta.number("duration_s", 10.0, Range::positive);
   sc.sim.output_period_s = meta.number("output_period_s", 1e-3, Range::positive);
+  sc.seed = static_cast<std::uint64_t>(meta.integer("seed", 1, 0, 9007199254740992LL));
+  sc.sim.sampling.seed = sc.seed;
   meta.finish();
 
   Section plant = section(root, "plant", fname);
@@ -254,13 +256,65 @@ Scenario load_scenario(const std::filesystem::path& file, const std::vector<std:
   sc.sim.mode = mode == "sampled" ? ControlMode::sampled : ControlMode::continuous;
   sc.sim.sample_period_s = control.number("sample_period_s", 1e-3, Range::positive);
   sc.sim.command_limit_v = control.number("command_limit_v", 10.0, Range::positive);
+  // Sampling effects of the actuator side (docs/sampling.md); off by default.
+  sc.sim.sampling.delay_samples = control.number("delay_samples", 0.0, Range::non_negative);
+  if (sc.sim.sampling.delay_samples > 1000.0) {
+    control.fail("delay_samples", fmt::format("expected at most 1000 samples, got {}", sc.sim.sampling.delay_samples));
+  }
+  sc.sim.sampling.dac_bits = static_cast<int>(control.integer("dac_bits", 0, 0, 32));
+  const bool sampled = sc.sim.mode == ControlMode::sampled;
   control.finish();
+
+  Section sens = section(root, "sensors", fname);
+  SensorSettings& ss = sc.sim.sampling.sensors;
+  ss.displacement_resolution_m = sens.number("displacement_resolution_m", 0.0, Range::non_negative);
+  ss.displacement_noise_m = sens.number("displacement_noise_m", 0.0, Range::non_negative);
+  ss.velocity_noise_mps = sens.number("velocity_noise_mps", 0.0, Range::non_negative);
+  ss.pressure_adc_bits = static_cast<int>(sens.integer("pressure_adc_bits", 0, 0, 32));
+  ss.pressure_range_min_pa = sens.number("pressure_range_min_pa", ss.pressure_range_min_pa);
+  ss.pressure_range_max_pa = sens.number("pressure_range_max_pa", ss.pressure_range_max_pa);
+  if (!(ss.pressure_range_max_pa > ss.pressure_range_min_pa)) {
+    sens.fail("pressure_range_max_pa", fmt::format("expected more than pressure_range_min_pa = {} Pa, got {} Pa",
+                                                   ss.pressure_range_min_pa, ss.pressure_range_max_pa));
+  }
+  ss.pressure_noise_pa = sens.number("pressure_noise_pa", 0.0, Range::non_negative);
+  const std::string vsrc = sens.choice("velocity_source", "measured", {"measured", "differentiated"});
+  ss.velocity_source = vsrc == "differentiated" ? VelocitySource::differentiated : VelocitySource::measured;
+  ss.velocity_filter_time_constant_s = sens.number("velocity_filter_time_constant_s", 0.0, Range::non_negative);
+  if (ss.velocity_source == VelocitySource::measured && ss.velocity_filter_time_constant_s > 0.0) {
+    sens.fail("velocity_filter_time_constant_s", "has no effect unless velocity_source = \"differentiated\"");
+  }
+  if (!sampled && sc.sim.sampling.any()) {
+    // Sensors, DAC and delay are modelled at the sample instants only.
+    constexpr const char* why = "sampling effects need control.mode = \"sampled\" (the mode is continuous)";
+    if (sc.sim.sampling.delay_samples > 0.0) control.fail("delay_samples", why);
+    if (sc.sim.sampling.dac_bits > 0) control.fail("dac_bits", why);
+    for (const char* key : {"displacement_resolution_m", "displacement_noise_m", "velocity_noise_mps",
+                            "pressure_adc_bits", "pressure_noise_pa", "velocity_source"}) {
+      if (sens.has(key)) sens.fail(key, why);
+    }
+  }
+  sens.finish();
 
   Section pid = section(root, "pid", fname);
   sc.pid.kp_v_per_m = pid.number("kp_v_per_m", sc.pid.kp_v_per_m, Range::non_negative);
   sc.pid.ki_v_per_m_s = pid.number("ki_v_per_m_s", sc.pid.ki_v_per_m_s, Range::non_negative);
   sc.pid.kd_v_s_per_m = pid.number("kd_v_s_per_m", sc.pid.kd_v_s_per_m, Range::non_negative);
   sc.pid.anti_windup = pid.boolean("anti_windup", false);
+  const std::string pdisc = pid.choice("discretisation", "euler", {"euler", "backward_euler", "tustin"});
+  sc.pid.discretisation = pdisc == "tustin"           ? PidDiscretisation::tustin
+                          : pdisc == "backward_euler" ? PidDiscretisation::backward_euler
+                                                      : PidDiscretisation::euler;
+  const std::string dsrc = pid.choice("derivative_source", "measured", {"measured", "filtered_difference"});
+  sc.pid.derivative_source = dsrc == "filtered_difference" ? DerivativeSource::filtered_difference : DerivativeSource::measured;
+  sc.pid.derivative_filter_time_constant_s = pid.number("derivative_filter_time_constant_s",
+                                                        sc.pid.derivative_filter_time_constant_s, Range::non_negative);
+  if (sc.pid.derivative_source == DerivativeSource::filtered_difference && !sampled &&
+      !(sc.pid.derivative_filter_time_constant_s > 0.0)) {
+    pid.fail("derivative_filter_time_constant_s", "expected > 0 in continuous mode (0 is a pure difference, sampled mode only)");
+  }
+  sc.pid.sample_period_s = sampled ? sc.sim.sample_period_s : 0.0;
+  sc.pid.initial_position_m = sc.initial.x_m;
   pid.finish();
 
   Section dob = section(root, "dobapc", fname);
@@ -276,6 +330,9 @@ Scenario load_scenario(const std::filesystem::path& file, const std::vector<std:
   d.t_max_nm = dob.optional_number("t_max_nm");
   d.b_min_n_m_s = dob.optional_number("b_min_n_m_s");
   d.b_max_n_m_s = dob.optional_number("b_max_n_m_s");
+  const std::string ddisc = dob.choice("discretisation", "euler", {"euler", "zoh"});
+  d.discretisation = ddisc == "zoh" ? DobapcDiscretisation::zoh : DobapcDiscretisation::euler;
+  d.sample_period_s = sampled ? sc.sim.sample_period_s : 0.0;
   d.min_valve_pressure_drop_pa = dob.number("min_valve_pressure_drop_pa", d.min_valve_pressure_drop_pa, Range::positive);
   // The controller's nominal model: the plant's parameters unless [dobapc.model] says otherwise.
   dob.mark("model");

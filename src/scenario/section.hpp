@@ -70,6 +70,18 @@ class Section {
     return number(key, 0.0, range);
   }
 
+  // An integer in [lo, hi] (a float with an integral value is accepted, e.g. 1e3).
+  long long integer(std::string_view key, long long def, long long lo, long long hi) {
+    const toml::node* n = take(key);
+    if (!n) return def;
+    const std::string what = fmt::format("an integer in [{}, {}]", lo, hi);
+    if (!n->is_number()) expected(key, what);
+    const double v = n->value<double>().value_or(std::numeric_limits<double>::quiet_NaN());
+    if (!(v >= static_cast<double>(lo) && v <= static_cast<double>(hi)) || v != std::floor(v)) expected(key, what);
+    if (n->is_integer()) return n->value<long long>().value_or(def);
+    return static_cast<long long>(v);
+  }
+
   bool boolean(std::string_view key, bool def) {
     const toml::node* n = take(key);
     if (!n) return def;
@@ -120,7 +132,7 @@ class Section {
     if (!table_) return;
     for (auto&& [key, node] : *table_) {
       if (used_.count(key.str())) continue;
-      throw ScenarioError(fmt::format("{}: [{}]: unknown key '{}' (known keys: {})", where(&node), name_, key.str(),
+      throw UnknownKeyError(fmt::format("{}: [{}]: unknown key '{}' (known keys: {})", where(&node), name_, key.str(),
                                       fmt::join(used_, ", ")));
     }
   }

@@ -148,6 +148,9 @@ void validate(const SimulationSettings& s) {
   positive(s.integrator.rel_tol, "integrator rel_tol");
   positive(s.integrator.abs_tol, "integrator abs_tol");
   if (s.mode == ControlMode::sampled) positive(s.sample_period_s, "sample_period_s");
+  if (!(s.sampling.delay_samples >= 0.0) || !std::isfinite(s.sampling.delay_samples)) {
+    throw std::invalid_argument(fmt::format("delay_samples must be >= 0, got {}", s.sampling.delay_samples));
+  }
 }
 
 std::vector<double> output_times(double duration, double period) {
@@ -196,7 +199,8 @@ SimulationResult simulate(const Plant& plant, const Controller& controller, cons
   double t = 0.0;
   std::size_t next_output = 0;
   std::size_t next_sample = 0;
-  double held_u_v = 0.0;
+  double held_u_v = 0.0;  // the limited command of the last sample, before DAC and delay
+  SampledIo io(settings.sampling, ts, settings.command_limit_v);  // sampling.hpp; idle if continuous
   bool ok = true;
   while (true) {
     const auto xp = loop.plant_part(z);
@@ -204,17 +208,23 @@ SimulationResult simulate(const Plant& plant, const Controller& controller, cons
     const bool at_sample = sampled && static_cast<double>(next_sample) * ts <= t + eps;
     const bool at_output = next_output < outputs.size() && outputs[next_output] <= t + eps;
     Measurement y{};
+    Measurement y_sensed{};
     Reference r{};
     if (at_sample || at_output) {
       y = plant.measure(t, xp);
       r = reference_at(reference_m, t);
     }
     if (at_sample) {
-      held_u_v = limit_command(controller.command(xc_const, y, r), settings.command_limit_v);
-      loop.hold(held_u_v);
+      y_sensed = io.sense(y);
+      held_u_v = limit_command(controller.command(xc_const, y_sensed, r), settings.command_limit_v);
+      io.submit(t, held_u_v);
+    }
+    if (sampled && io.due(t + eps)) {
+      while (io.due(t + eps)) loop.hold(io.take());
+      run.discontinuity();
     }
     if (at_output) {
-      const double u = sampled ? held_u_v : loop.applied_command(t, z);
+      const double u = loop.applied_command(t, z);
       controller.signals(xc_const, y, r, signal_values);
       for (double v : {t, r.x_m, y.x_m, y.v_mps, y.p1_pa, y.p2_pa, u, plant.load_torque_nm(t), y.x_m - r.x_m}) {
         traj.values.push_back(v);
@@ -225,13 +235,17 @@ SimulationResult simulate(const Plant& plant, const Controller& controller, cons
     }
     if (at_sample) {
       std::span<double> xc(z.data() + n, m);
-      controller.advance(xc, y, r, held_u_v, ts);
+      controller.advance(xc, y_sensed, r, held_u_v, ts);
       ++next_sample;
       run.discontinuity();
     }
     if (next_output == outputs.size()) break;
     double t_next = outputs[next_output];
-    if (sampled) t_next = std::min(t_next, static_cast<double>(next_sample) * ts);
+    if (sampled) {
+      t_next = std::min(t_next, static_cast<double>(next_sample) * ts);
+      // A delayed command lands between samples; one that lands on a sample is applied there.
+      if (io.next_due_s() < t_next - eps) t_next = io.next_due_s();
+    }
     ok = settings.integrator.method == IntegratorMethod::rk4 ? run.rk4(z, t, t_next) : run.dopri5(z, t, t_next);
     if (!ok) break;
   }

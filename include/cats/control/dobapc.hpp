@@ -10,6 +10,18 @@
 //   eq. (17)  y3 = P2 + [L·T̂/J + x2·B̂/J + ẍ_d − λ(x2 − ẋ_d) − η1·s]/a,     z3 = x3 − y3
 //   eq. (24)  u_x = A·x2 + Ct·x3 + h(x1)·(ẏ3 − η2·z3 − (β4/β3)·a·s),   u = 2u_x/(kq·kv·R)
 // Remark 2: sign(u) = sign(u_x), and R takes the metering edge of that sign.
+//
+// Sampled mode (docs/sampling.md), advance() over Ts from the sample k:
+//   euler  forward Euler of the rates above (the paper's laws run as written).
+//   zoh    the observer error x̃2 of eq. (9) obeys dx̃2/dt = −α·x̃2 while the model acceleration
+//          f = a(x3 − P2) − L·T̂/J − x2·B̂/J holds over the sample; its exact solution gives
+//            x̂2_{k+1} = x̂2_k + Ts·f_k + (1 − e^{−αTs})·x̃2_k
+//          and integrating the linear-in-x̃2 parts of eq. (11) along that decay,
+//            T̂_{k+1} = clamp(T̂_k − β1·L/J·φ·x̃2_k + Ts·γ1_k),  φ = (1 − e^{−αTs})/α,
+//          (B̂ alike). This is forward Euler with α replaced by α_d = (1 − e^{−αTs})/Ts, and the
+//          command's acceleration estimate (in ẏ3) uses the same α_d, i.e. the discrete
+//          observer's actual rate. α_d ≤ min(α, 1/Ts): the update never overshoots.
+// Both then clamp T̂ (and a bounded B̂) into its bounds, so eq. (12) holds after every update.
 #include <array>
 #include <optional>
 
@@ -17,6 +29,8 @@
 #include "cats/plant/reduced.hpp"
 
 namespace cats {
+
+enum class DobapcDiscretisation { euler, zoh };
 
 struct DobapcParams {
   // Table 2.
@@ -40,6 +54,10 @@ struct DobapcParams {
   // R is never taken below √(this pressure drop), so u stays finite when P1 reaches Ps or Pt.
   // 1 bar is our assumption; the ±10 V valve limit bounds u anyway.
   double min_valve_pressure_drop_pa = 1e5;
+  DobapcDiscretisation discretisation = DobapcDiscretisation::euler;
+  // The sample period of sampled mode, 0 in continuous mode (the scenario loader sets it);
+  // zoh needs it in command() as well as in advance().
+  double sample_period_s = 0.0;
   // The controller's nominal model (Table 1 by default, the plant's values in a scenario).
   ReducedParams model;
 };
@@ -68,8 +86,8 @@ class Dobapc final : public Controller {
                                const Reference& r) const noexcept override;
   void derivative(std::span<const double> xc, const Measurement& y, const Reference& r,
                   double u_applied_v, std::span<double> dxc) const noexcept override;
-  // Forward Euler, then T̂ (and B̂ if bounded) put back inside their bounds so that the
-  // projection eq. (12) holds after a discrete update too.
+  // Forward Euler on the (zoh: α_d-modified) rates, then T̂ (and B̂ if bounded) put back inside
+  // their bounds so that the projection eq. (12) holds after a discrete update too.
   void advance(std::span<double> xc, const Measurement& y, const Reference& r, double u_applied_v,
                double period_s) const noexcept override;
   [[nodiscard]] std::span<const std::string_view> signal_names() const noexcept override { return kSignalNames; }
@@ -80,11 +98,14 @@ class Dobapc final : public Controller {
   [[nodiscard]] const DobapcParams& params() const noexcept { return p_; }
   [[nodiscard]] double t_min_nm() const noexcept { return t_min_; }
   [[nodiscard]] double t_max_nm() const noexcept { return t_max_; }
+  // α_d/α: 1 for euler or in continuous mode, (1 − e^{−αTs})/(αTs) for zoh.
+  [[nodiscard]] double observer_gain_ratio() const noexcept { return rho_; }
 
  private:
   DobapcParams p_;
   double t_min_, t_max_;
   double b_min_, b_max_;
+  double rho_ = 1.0;
 };
 
 // ±2·A·L·(Ps − P2): the default bound of T̂.

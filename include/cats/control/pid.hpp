@@ -1,38 +1,63 @@
 #pragma once
 // PID on the position error, eq. (29):
-//   u = kp·e + ki·∫e dt + kd·ė,   e = x_d − x1,   ė = ẋ_d − v (measured velocity)
-// Memory: the integral of e (m·s). Optional anti-windup by conditional integration (the
-// integral stops while the command is limited and e would drive it further); off by default
-// so that eq. (29) is what runs.
+//   u = kp·e + ki·∫e dt + kd·ė,   e = x_d − x1,   ė = ẋ_d − v
+// v is the measured velocity, or (derivative_source = filtered_difference) the displacement
+// passed through the first-order differentiator s/(τs + 1), for machines without a velocity
+// sensor. Memory xc = [∫e (m·s), w (m)], w the differentiator's low-passed position:
+//   continuous  v = (x − w)/τ,  dw/dt = v
+//   sampled     v_k = (x_k − w_{k−1})/(τ + Ts),  w_k = x_k − τ·v_k   (backward Euler of the same)
+// Sampled mode integrates e by one of (docs/sampling.md):
+//   euler           I_k = I_{k−1} + Ts·e_{k−1}              (u_k uses the integral up to t_{k−1})
+//   backward_euler  I_k = I_{k−1} + Ts·e_k
+//   tustin          I_k = I_{k−1} + Ts·(e_{k−1} + e_k)/2
+// The state holds S_k = I_k + c·Ts·e_k (c = 0, 1, 1/2 resp.), so that advance() is the same
+// S += Ts·e for all three and command() adds the part that needs the current sample.
+// Optional anti-windup by conditional integration (the integral stops while the command is
+// limited and e would drive it further); off by default so that eq. (29) is what runs.
 #include <array>
 
 #include "cats/control/controller.hpp"
 
 namespace cats {
 
+enum class PidDiscretisation { euler, backward_euler, tustin };
+enum class DerivativeSource { measured, filtered_difference };
+
 struct PidParams {
   double kp_v_per_m = 2000.0;
   double ki_v_per_m_s = 500.0;
   double kd_v_s_per_m = 100.0;
   bool anti_windup = false;
+  PidDiscretisation discretisation = PidDiscretisation::euler;
+  DerivativeSource derivative_source = DerivativeSource::measured;
+  double derivative_filter_time_constant_s = 1e-3;  // τ; may be 0 in sampled mode only
+  // The sample period the sampled loop will call advance() with; 0 means continuous mode.
+  // The scenario loader sets it from [control]; command() needs it for the current-sample parts.
+  double sample_period_s = 0.0;
+  // w(0): the differentiator starts settled at the initial position (scenario [initial] x_m).
+  double initial_position_m = 0.0;
 };
 
 class Pid final : public Controller {
  public:
-  static constexpr std::array<std::string_view, 1> kStateNames{"integral_error_m_s"};
+  static constexpr std::array<std::string_view, 2> kStateNames{"integral_error_m_s", "position_filter_m"};
 
   explicit Pid(PidParams params) : p_(params) {}
 
   [[nodiscard]] std::string_view name() const noexcept override { return "pid"; }
-  [[nodiscard]] std::size_t state_size() const noexcept override { return 1; }
+  [[nodiscard]] std::size_t state_size() const noexcept override { return 2; }
   [[nodiscard]] std::span<const std::string_view> state_names() const noexcept override { return kStateNames; }
-  void initial_state(std::span<double> xc) const noexcept override { xc[0] = 0.0; }
-  void state_scale(std::span<double> scale) const noexcept override { scale[0] = 1e-3; }
+  void initial_state(std::span<double> xc) const noexcept override;
+  void state_scale(std::span<double> scale) const noexcept override;
   [[nodiscard]] double command(std::span<const double> xc, const Measurement& y,
                                const Reference& r) const noexcept override;
   void derivative(std::span<const double> xc, const Measurement& y, const Reference& r,
                   double u_applied_v, std::span<double> dxc) const noexcept override;
+  void advance(std::span<double> xc, const Measurement& y, const Reference& r, double u_applied_v,
+               double period_s) const noexcept override;
 
+  // The velocity the derivative term uses (m/s): measured, or the differentiator's output.
+  [[nodiscard]] double velocity_mps(std::span<const double> xc, const Measurement& y) const noexcept;
   [[nodiscard]] const PidParams& params() const noexcept { return p_; }
 
  private:

@@ -5,6 +5,7 @@
 #include <filesystem>
 #include <memory>
 #include <stdexcept>
+#include <cstdint>
 #include <string>
 #include <vector>
 
@@ -23,6 +24,13 @@ class ScenarioError : public std::runtime_error {
   using std::runtime_error::runtime_error;
 };
 
+// A key or section the scenario format does not have (as opposed to a known key with a bad
+// value): `cats sweep` refuses the whole sweep for this, but records a bad value as a failed run.
+class UnknownKeyError : public ScenarioError {
+ public:
+  using ScenarioError::ScenarioError;
+};
+
 struct Scenario {
   std::filesystem::path file;
   std::string name;
@@ -34,6 +42,7 @@ struct Scenario {
   double load_lever_arm_m = 5.0;  // L_load: T(t) = L_load·F(t)
   Signal reference_m = Signal::constant(0.0);
   std::string controller = "pid";
+  std::uint64_t seed = 1;  // [scenario] seed: the sensor noise generator's (sim.sampling.seed)
   SimulationSettings sim;
   PidParams pid;
   DobapcParams dobapc;

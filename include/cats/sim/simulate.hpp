@@ -6,6 +6,7 @@
 #include <vector>
 
 #include "cats/sim/closed_loop.hpp"
+#include "cats/sim/sampling.hpp"
 
 namespace cats {
 
@@ -28,6 +29,7 @@ struct SimulationSettings {
   ControlMode mode = ControlMode::continuous;
   double sample_period_s = 1e-3;  // sampled mode only
   double command_limit_v = 10.0;  // valve input range ±limit
+  SamplingEffects sampling;       // sampled mode only: sensors, DAC, delay (all off by default)
   IntegratorSettings integrator;
 };
 
