@@ -19,6 +19,7 @@ inline constexpr int kExitFailure = 4;
 void register_run(CLI::App& app);
 void register_compare(CLI::App& app);
 void register_linearize(CLI::App& app);
+void register_sweep(CLI::App& app);
 
 // The exit status the process returns; a command sets it.
 int& exit_status();

@@ -13,6 +13,7 @@ int main(int argc, char** argv) {
   cats::cli::register_run(app);
   cats::cli::register_compare(app);
   cats::cli::register_linearize(app);
+  cats::cli::register_sweep(app);
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {

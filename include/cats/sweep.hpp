@@ -1,0 +1,63 @@
+#pragma once
+// Parameter sweeps: one scenario over the grid of every swept key's values × seeds × controllers,
+// run in parallel. Rows come out in grid order whatever the number of threads, and every column
+// except wall_time_s is a function of (scenario, grid point, seed, controller) only.
+#include <cstdint>
+#include <filesystem>
+#include <functional>
+#include <string>
+#include <vector>
+
+#include "cats/run.hpp"
+
+namespace cats {
+
+// One swept key: "section.key" and its values, each in the --set value syntax (TOML or a bare word).
+struct SweepAxis {
+  std::string key;
+  std::vector<std::string> values;
+};
+
+struct SweepSpec {
+  std::filesystem::path scenario;
+  std::vector<SweepAxis> axes;          // the first varies slowest
+  std::vector<std::string> controllers;  // run in this order at each grid point
+  std::size_t seeds = 1;                 // seed = scenario.seed + i, i = 0 … seeds − 1
+};
+
+struct SweepRow {
+  std::vector<std::string> values;  // one per axis
+  std::uint64_t seed = 0;
+  std::string controller;
+  bool complete = false;
+  std::string error;   // why the run failed: the loader's message or the simulator's
+  bool ran = false;    // false when the grid point's scenario was rejected (metrics empty)
+  double end_time_s = 0.0;
+  std::size_t steps = 0;
+  Metrics metrics;
+  double wall_time_s = 0.0;  // the only column that depends on the machine and on --jobs
+};
+
+// "KEY=V1,V2,…" → axis. Throws ScenarioError for a missing '=', an empty key or an empty value.
+[[nodiscard]] SweepAxis parse_sweep_axis(const std::string& text);
+
+// Checks what makes the whole sweep meaningless, before anything runs: the scenario file itself,
+// every key (an unknown key is an UnknownKeyError), the controller names, seeds ≥ 1, no key
+// swept twice. A known key with a bad value is not an error here: it becomes a failed row.
+void validate_sweep(const SweepSpec& spec);
+
+// Called from the worker threads (serialised by the sweep) after each run.
+using SweepProgressFn = std::function<void(std::size_t done, std::size_t total)>;
+
+// Runs the sweep on `jobs` threads (0: one per hardware thread). Never throws for a failing run.
+[[nodiscard]] std::vector<SweepRow> run_sweep(const SweepSpec& spec, unsigned jobs,
+                                              const SweepProgressFn& progress = {});
+
+// The metric names a controller's runs produce, in metrics.json order.
+[[nodiscard]] std::vector<std::string> metric_names(const Scenario& scenario, const std::string& controller);
+
+// sweep.csv: axis keys, seed, controller, complete, error, end_time_s, integrator_steps, every
+// metric (the union over the sweep's controllers; empty where a run has none), wall_time_s last.
+[[nodiscard]] std::string sweep_csv(const SweepSpec& spec, const std::vector<SweepRow>& rows);
+
+}  // namespace cats
