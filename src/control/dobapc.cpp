@@ -102,9 +102,12 @@ void Dobapc::derivative(std::span<const double> xc, const Measurement& y, const 
 
 void Dobapc::advance(std::span<double> xc, const Measurement& y, const Reference& r, double u_applied_v,
                      double period_s) const noexcept {
+  const double t_old = xc[1], b_old = xc[2];
   Controller::advance(xc, y, r, u_applied_v, period_s);
-  xc[1] = std::clamp(xc[1], t_min_, t_max_);
-  xc[2] = std::clamp(xc[2], b_min_, b_max_);
+  // eq. (12) after a discrete step: clamp into the bounds. An update that is not a number (the
+  // observer has already diverged, which the simulator reports) keeps the previous, bounded value.
+  xc[1] = std::isnan(xc[1]) ? t_old : std::clamp(xc[1], t_min_, t_max_);
+  xc[2] = std::isnan(xc[2]) ? b_old : std::clamp(xc[2], b_min_, b_max_);
 }
 
 void Dobapc::signals(std::span<const double> xc, const Measurement& y, const Reference& r,

@@ -1,0 +1,186 @@
+// Sampled-mode discretisations of the controllers (docs/sampling.md): exactness where the
+// discretisation claims it, convergence to continuous mode as Ts → 0, projection bounds.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <random>
+#include <vector>
+
+#include "cats/control/dobapc.hpp"
+#include "cats/control/pid.hpp"
+#include "cats/run.hpp"
+#include "cats/scenario/scenario.hpp"
+
+namespace cats {
+namespace {
+
+// With no adaptation (β1 = β2 = 0) and a plant whose acceleration is exactly the observer's model
+// acceleration f = a(x3 − P2) − L·T̂/J (B̂ = 0), the error obeys dx̃2/dt = −α·x̃2: the continuous
+// solution is x̃2(t) = x̃2(0)·e^{−αt}. The zoh update must reproduce it at every sample instant,
+// for any α·Ts; forward Euler gives (1 − αTs)^k instead.
+TEST(DobapcZoh, ObserverErrorEqualsTheContinuousSolutionAtTheSamples) {
+  for (double alpha_ts : {0.05, 0.5, 2.0, 10.0}) {
+    for (auto disc : {DobapcDiscretisation::zoh, DobapcDiscretisation::euler}) {
+      DobapcParams p;
+      p.beta1 = 0.0;
+      p.beta2 = 0.0;
+      p.t_hat0_nm = 1e6;
+      p.discretisation = disc;
+      p.sample_period_s = alpha_ts / p.alpha;
+      const Dobapc c(p);
+      const ReducedParams& m = p.model;
+      const double J = m.inertia_kg_m2, A = m.piston_area_m2, L = m.lever_arm_m;
+      const double dp = 1e5;  // x3 − P2
+      const double accel = 2 * A * L * L / J * dp - L * p.t_hat0_nm / J;
+      const double v0 = 3e-3, ts = p.sample_period_s;
+      std::vector<double> xc(3);
+      c.initial_state(xc);
+      double worst = 0.0;
+      for (int k = 0; k <= 40; ++k) {
+        const double t = k * ts;
+        const double x2 = v0 + accel * t;
+        const double exact = v0 * std::exp(-p.alpha * t);  // x̃2(0) = v0 − x̂2(0) = v0
+        worst = std::max(worst, std::abs((x2 - xc[0]) - exact));
+        const Measurement y{t, 0.0, x2, m.passive_pressure_pa + dp, m.passive_pressure_pa};
+        c.advance(xc, y, Reference{}, 0.0, ts);
+        ASSERT_EQ(xc[1], p.t_hat0_nm);  // no adaptation: T̂ stays
+      }
+      if (disc == DobapcDiscretisation::zoh) {
+        EXPECT_LT(worst, 1e-15 * 40 + 1e-12 * std::abs(accel) * 40 * ts) << "alpha*Ts = " << alpha_ts;
+      } else if (alpha_ts >= 0.5) {
+        EXPECT_GT(worst, 1e-2 * v0) << "forward Euler should not be exact at alpha*Ts = " << alpha_ts;
+      }
+    }
+  }
+}
+
+// The projection eq. (12) after discrete updates: T̂ ∈ [t_min, t_max] whatever the measurements,
+// for both discretisations, including rates that would jump far beyond the bounds in one sample.
+TEST(DobapcProjection, TorqueEstimateNeverLeavesItsBoundsAfterDiscreteUpdates) {
+  std::mt19937_64 rng(2024);
+  std::uniform_real_distribution<double> v(-0.05, 0.05), p(0.0, 2.5e7), x(-0.01, 0.01);
+  for (auto disc : {DobapcDiscretisation::euler, DobapcDiscretisation::zoh}) {
+    for (double ts : {1e-4, 1e-3, 5e-3}) {
+      DobapcParams params;
+      params.t_min_nm = -2e5;
+      params.t_max_nm = 3e5;
+      params.discretisation = disc;
+      params.sample_period_s = ts;
+      const Dobapc c(params);
+      std::vector<double> xc(3);
+      c.initial_state(xc);
+      int at_bound = 0;
+      for (int k = 0; k < 2000; ++k) {
+        const Measurement y{k * ts, x(rng), v(rng), p(rng), 5e5};
+        c.advance(xc, y, Reference{}, 0.0, ts);
+        ASSERT_GE(xc[1], -2e5) << "seed 2024, Ts " << ts << ", k " << k;
+        ASSERT_LE(xc[1], 3e5) << "seed 2024, Ts " << ts << ", k " << k;
+        at_bound += (xc[1] == -2e5 || xc[1] == 3e5) ? 1 : 0;
+      }
+      EXPECT_GT(at_bound, 0) << "the bounds were never reached: the test exercised nothing";
+    }
+  }
+}
+
+// e_k = t_k (x_d = 0, x = −t): the three integral rules on a ramp, whose exact integral t²/2 the
+// trapezoid (Tustin) reproduces exactly.
+TEST(PidIntegral, EulerBackwardAndTustinSumTheRampAsTheirFormulasSay) {
+  const double ts = 1e-3;
+  for (auto disc : {PidDiscretisation::euler, PidDiscretisation::backward_euler, PidDiscretisation::tustin}) {
+    PidParams p;
+    p.kp_v_per_m = 0.0;
+    p.kd_v_s_per_m = 0.0;
+    p.ki_v_per_m_s = 1.0;
+    p.discretisation = disc;
+    p.sample_period_s = ts;
+    const Pid c(p);
+    std::vector<double> xc(2);
+    c.initial_state(xc);
+    for (int k = 0; k < 100; ++k) {
+      const double t = k * ts;
+      const Measurement y{t, -t, 0.0, 0.0, 0.0};
+      const double u = c.command(xc, y, Reference{});
+      const double kk = k;
+      const double expected = disc == PidDiscretisation::tustin           ? t * t / 2
+                              : disc == PidDiscretisation::backward_euler ? ts * ts * kk * (kk + 1) / 2
+                                                                          : ts * ts * kk * (kk - 1) / 2;
+      ASSERT_NEAR(u, expected, 1e-15) << "k " << k;
+      c.advance(xc, y, Reference{}, u, ts);
+    }
+  }
+}
+
+// Without a velocity sensor the derivative term sees v_k = c·(1 − (τ/(τ+Ts))^k) on a ramp x = c·t.
+TEST(PidFilteredDifference, DerivativeTermSeesTheFilteredDifferenceOfTheDisplacement) {
+  const double ts = 1e-3, tau = 4e-3, slope = 0.01;
+  PidParams p;
+  p.kp_v_per_m = 0.0;
+  p.ki_v_per_m_s = 0.0;
+  p.kd_v_s_per_m = 1.0;
+  p.derivative_source = DerivativeSource::filtered_difference;
+  p.derivative_filter_time_constant_s = tau;
+  p.sample_period_s = ts;
+  const Pid c(p);
+  std::vector<double> xc(2);
+  c.initial_state(xc);
+  for (int k = 0; k < 100; ++k) {
+    const Measurement y{k * ts, slope * k * ts, 99.0 /* ignored */, 0.0, 0.0};
+    const double u = c.command(xc, y, Reference{});  // kd·(ẋ_d − v) = −v
+    EXPECT_NEAR(-u, slope * (1.0 - std::pow(tau / (tau + ts), k)), 1e-12) << "k " << k;
+    c.advance(xc, y, Reference{}, u, ts);
+  }
+}
+
+// As Ts → 0 each discretisation's run approaches the continuous-mode run: the largest difference
+// of the position over 1 s of the paper's test falls at least like Ts^0.5 (sampling with a zero-
+// order hold is first order; the SUNDIALS-style margin is 0.5) and is small at the finest Ts.
+struct Case {
+  std::string controller;
+  std::vector<std::string> options;
+};
+
+double max_position_difference(const Trajectory& a, const Trajectory& b) {
+  const std::size_t ca = a.column("x_m"), cb = b.column("x_m");
+  double worst = 0.0;
+  for (std::size_t r = 0; r < std::min(a.rows(), b.rows()); ++r) worst = std::max(worst, std::abs(a.at(r, ca) - b.at(r, cb)));
+  return worst;
+}
+
+TEST(SampledMode, EveryDiscretisationConvergesToContinuousModeAsTsShrinks) {
+  const std::vector<Case> cases = {
+      {"pid", {"pid.discretisation=euler"}},
+      {"pid", {"pid.discretisation=backward_euler"}},
+      {"pid", {"pid.discretisation=tustin"}},
+      {"pid", {"pid.discretisation=tustin", "pid.derivative_source=filtered_difference",
+               "pid.derivative_filter_time_constant_s=2e-3"}},
+      {"dobapc", {"dobapc.discretisation=euler"}},
+      {"dobapc", {"dobapc.discretisation=zoh"}},
+  };
+  const auto file = CATS_SOURCE_DIR "/scenarios/paper.toml";
+  for (const Case& c : cases) {
+    std::vector<std::string> base = c.options;
+    base.push_back("scenario.duration_s=1.0");
+    const Scenario cont = load_scenario(file, base);
+    const RunOutput ref = run_scenario(cont, c.controller);
+    ASSERT_TRUE(ref.result.complete);
+    const double scale = metric(ref.metrics, "max_abs_error_m");
+    std::vector<double> diff;
+    for (double ts : {4e-4, 1e-4, 2.5e-5}) {
+      std::vector<std::string> o = base;
+      o.push_back("control.mode=sampled");
+      o.push_back("control.sample_period_s=" + std::to_string(ts));
+      const RunOutput run = run_scenario(load_scenario(file, o), c.controller);
+      ASSERT_TRUE(run.result.complete) << run.result.error;
+      diff.push_back(max_position_difference(run.result.trajectory, ref.result.trajectory));
+    }
+    const std::string what = c.controller + " " + c.options.front() + (c.options.size() > 1 ? " +filtered" : "");
+    for (std::size_t i = 1; i < diff.size(); ++i) {
+      const double order = std::log(diff[i - 1] / diff[i]) / std::log(4.0);
+      EXPECT_GT(order, 0.5) << what << ": differences " << diff[i - 1] << " -> " << diff[i];
+    }
+    EXPECT_LT(diff.back(), 0.05 * scale) << what;
+  }
+}
+
+}  // namespace
+}  // namespace cats
