@@ -6,6 +6,7 @@
 #include <limits>
 #include <map>
 #include <optional>
+#include <set>
 
 #include <fmt/format.h>
 #include <fmt/ranges.h>
@@ -79,28 +80,52 @@ void write_plot(const std::filesystem::path& dir, const SweepSpec& spec, const s
   }
   // curve label → (x index → worst value)
   std::map<std::string, std::map<std::size_t, double>> curves;
+  std::map<std::string, std::set<std::size_t>> failed;  // a point with any failed seed
   std::vector<std::string> order;
   for (const SweepRow& row : rows) {
-    if (!row.complete) continue;
-    const auto it = std::find_if(row.metrics.begin(), row.metrics.end(), [&](const auto& kv) { return kv.first == o.metric; });
-    if (it == row.metrics.end()) continue;
     std::string label = row.controller;
     for (std::size_t a = 0; a < spec.axes.size(); ++a) {
       if (a != x_index && spec.axes[a].values.size() > 1) label += fmt::format(" {}={}", spec.axes[a].key, row.values[a]);
     }
     const std::size_t xi = static_cast<std::size_t>(
         std::find(xaxis.values.begin(), xaxis.values.end(), row.values[x_index]) - xaxis.values.begin());
-    if (!curves.count(label)) order.push_back(label);
+    if (std::find(order.begin(), order.end(), label) == order.end()) order.push_back(label);
+    const auto it = std::find_if(row.metrics.begin(), row.metrics.end(), [&](const auto& kv) { return kv.first == o.metric; });
+    if (!row.complete || it == row.metrics.end()) {
+      failed[label].insert(xi);
+      continue;
+    }
     auto& c = curves[label];
     c[xi] = c.count(xi) ? std::max(c[xi], it->second) : it->second;
   }
+  for (const auto& [label, points] : failed) {
+    for (std::size_t xi : points) curves[label].erase(xi);
+  }
+  // summary.md: the plotted values as a table, "failed" where a run did not complete.
+  std::string md = fmt::format("{} (worst over {} seed(s)) against {}\n\n| {} |", o.metric, spec.seeds, xaxis.key, xaxis.key);
+  for (const auto& label : order) md += fmt::format(" {} |", label);
+  md += "\n|---|";
+  for (std::size_t i = 0; i < order.size(); ++i) md += "---|";
+  md += "\n";
+  for (std::size_t xi = 0; xi < xaxis.values.size(); ++xi) {
+    md += fmt::format("| {} |", xaxis.values[xi]);
+    for (const auto& label : order) {
+      const auto& c = curves[label];
+      md += c.count(xi) ? fmt::format(" {:.4g} |", c.at(xi)) : std::string(failed[label].count(xi) ? " failed |" : " |");
+    }
+    md += "\n";
+  }
+  write_file_atomic(dir / "summary.md", md);
+  std::cout << md;
   std::string dat;
   double ymin = std::numeric_limits<double>::infinity(), ymax = 0.0;
   bool ypos = true;
   for (const auto& label : order) {
+    if (curves[label].empty()) curves[label][0] = std::numeric_limits<double>::quiet_NaN();  // keep indices aligned
     dat += fmt::format("# {}\n", label);
     for (const auto& [xi, y] : curves[label]) {
       dat += fmt::format("{} {}\n", xs[xi], y);
+      if (std::isnan(y)) continue;
       ypos = ypos && y > 0.0;
       ymin = std::min(ymin, y);
       ymax = std::max(ymax, y);
@@ -112,11 +137,11 @@ void write_plot(const std::filesystem::path& dir, const SweepSpec& spec, const s
   const double xmax = *std::max_element(xs.begin(), xs.end());
   const bool logx = numeric && xmin > 0.0 && xmax >= 10.0 * xmin;
   const bool logy = ypos && !order.empty() && ymax >= 10.0 * ymin;
-  std::string gp = "set datafile commentschars '#'\nset grid\nset key outside right top\n";
+  std::string gp = "set datafile commentschars '#'\nset datafile missing 'nan'\nset grid\nset key below\n";
   gp += fmt::format("set xlabel {}\nset ylabel {}\n", gp_quote(xaxis.key), gp_quote(o.metric));
   gp += fmt::format("set title {}\n", gp_quote(fmt::format("{}: {}", spec.scenario.filename().string(), o.metric)));
   if (logx) gp += "set logscale x\n";
-  if (logy) gp += "set logscale y\n";
+  if (logy) gp += "set logscale y\nset format y '%.0e'\n";
   if (!numeric) {
     gp += "set xtics (";
     for (std::size_t i = 0; i < xaxis.values.size(); ++i) gp += fmt::format("{}{} {}", i ? ", " : "", gp_quote(xaxis.values[i]), i);
