@@ -182,5 +182,40 @@ TEST(SampledMode, EveryDiscretisationConvergesToContinuousModeAsTsShrinks) {
   }
 }
 
+// The claim, as a reference result: on the paper's test with ideal sampling, forward-Euler
+// dobapc matches continuous mode at 0.5 ms (α·Ts = 1) and is lost beyond α·Ts = 2, while zoh still
+// keeps the paper's ±0.05 mm after 0.3 s at 2 ms (docs/sampling.md, the study).
+TEST(DobapcSampled, ForwardEulerIsLostBeyondAlphaTsTwoAndZohIsNot) {
+  const auto file = CATS_SOURCE_DIR "/scenarios/paper.toml";
+  auto run = [&](const std::string& disc, const std::string& ts) {
+    return run_scenario(load_scenario(file, {"scenario.duration_s=2.0", "control.mode=sampled",
+                                             "control.sample_period_s=" + ts, "dobapc.discretisation=" + disc}),
+                        "dobapc");
+  };
+  const RunOutput cont = run_scenario(load_scenario(file, {"scenario.duration_s=2.0"}), "dobapc");
+  const double reference = metric(cont.metrics, "max_abs_error_after_0p3s_m");
+  const RunOutput euler_fast = run("euler", "5e-4");
+  ASSERT_TRUE(euler_fast.result.complete);
+  EXPECT_NEAR(metric(euler_fast.metrics, "max_abs_error_after_0p3s_m"), reference, 0.01 * reference);
+  const RunOutput euler_slow = run("euler", "2e-3");
+  EXPECT_FALSE(euler_slow.result.complete);
+  const RunOutput zoh_slow = run("zoh", "2e-3");
+  ASSERT_TRUE(zoh_slow.result.complete) << zoh_slow.result.error;
+  EXPECT_LT(metric(zoh_slow.metrics, "max_abs_error_after_0p3s_m"), 5e-5);
+}
+
+TEST(PaperPlcScenario, LoadsWithItsStatedSensorSet) {
+  const Scenario sc = load_scenario(CATS_SOURCE_DIR "/scenarios/paper-plc.toml");
+  EXPECT_EQ(sc.sim.mode, ControlMode::sampled);
+  EXPECT_EQ(sc.sim.sampling.delay_samples, 1.0);
+  EXPECT_EQ(sc.sim.sampling.dac_bits, 16);
+  EXPECT_EQ(sc.sim.sampling.sensors.displacement_resolution_m, 1e-6);
+  EXPECT_EQ(sc.sim.sampling.sensors.pressure_adc_bits, 16);
+  EXPECT_EQ(sc.dobapc.discretisation, DobapcDiscretisation::zoh);
+  const RunOutput out = run_scenario(sc, "dobapc");
+  ASSERT_TRUE(out.result.complete) << out.result.error;
+  EXPECT_LT(metric(out.metrics, "max_abs_error_after_0p3s_m"), 5e-5) << "seed " << sc.seed;
+}
+
 }  // namespace
 }  // namespace cats
