@@ -109,6 +109,8 @@ std::vector<SweepRow> run_sweep(const SweepSpec& spec, unsigned jobs, const Swee
   std::vector<SweepRow> rows(total);
 
   // Load each grid point once, in this thread: a rejected point fills its rows with the error.
+  // A grid point the loader rejects still gets the seeds its rows would have had.
+  const std::uint64_t base_seed = load_scenario(spec.scenario).seed;
   std::vector<Scenario> scenarios(points);
   std::vector<std::string> load_errors(points);
   for (std::size_t g = 0; g < points; ++g) {
@@ -124,7 +126,7 @@ std::vector<SweepRow> run_sweep(const SweepSpec& spec, unsigned jobs, const Swee
       row.values = values;
       row.controller = spec.controllers[k % spec.controllers.size()];
       const std::size_t seed_index = k / spec.controllers.size();
-      row.seed = (load_errors[g].empty() ? scenarios[g].seed : 0) + seed_index;
+      row.seed = (load_errors[g].empty() ? scenarios[g].seed : base_seed) + seed_index;
       row.error = load_errors[g];
     }
   }

@@ -49,7 +49,8 @@ void validate_sweep(const SweepSpec& spec);
 // Called from the worker threads (serialised by the sweep) after each run.
 using SweepProgressFn = std::function<void(std::size_t done, std::size_t total)>;
 
-// Runs the sweep on `jobs` threads (0: one per hardware thread). Never throws for a failing run.
+// Runs the sweep on `jobs` threads (0: one per hardware thread). Never throws for a failing run;
+// throws ScenarioError if the base scenario itself does not load (validate_sweep first).
 [[nodiscard]] std::vector<SweepRow> run_sweep(const SweepSpec& spec, unsigned jobs,
                                               const SweepProgressFn& progress = {});
 
