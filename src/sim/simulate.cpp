@@ -68,6 +68,15 @@ class Run {
     const bool finite = std::all_of(z.begin(), z.end(), [](double v) { return std::isfinite(v); });
     if (!finite) why = "non-finite state";
     if (finite && !loop_.plant().diverged(loop_.plant_part(z), why)) return true;
+    return fail(t, z, why);
+  }
+
+  // Checks a sampled command; a controller whose memory has run away gives NaN here first.
+  bool command_finite(double t, double u_v, const State& z) {
+    return std::isfinite(u_v) || fail(t, z, "the controller's command is not finite");
+  }
+
+  bool fail(double t, const State& z, std::string_view why) {
     error_ = fmt::format("diverged at t = {:.6g} s ({}):", t, why);
     for (std::size_t i = 0; i < z.size(); ++i) error_ += fmt::format(" {} = {:.6g}", names_[i], z[i]);
     return false;
@@ -218,6 +227,10 @@ SimulationResult simulate(const Plant& plant, const Controller& controller, cons
     if (at_sample) {
       y_sensed = io.sense(y);
       held_u_v = limit_command(controller.command(xc_const, y_sensed, r), settings.command_limit_v);
+      if (!run.command_finite(t, held_u_v, z)) {
+        ok = false;
+        break;
+      }
       io.submit(t, held_u_v);
     }
     if (sampled && io.due(t + eps)) {
