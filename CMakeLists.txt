@@ -21,6 +21,7 @@ find_package(tomlplusplus REQUIRED)
 find_package(fmt REQUIRED)
 find_package(nlohmann_json 3 REQUIRED)
 find_package(Threads REQUIRED)
+find_package(SUNDIALS 6 REQUIRED CONFIG)  # Debian libsundials-dev: CVODE for stiff plants (the rig)
 
 function(cats_warnings target)
   target_compile_options(${target} PRIVATE -Wall -Wextra -Wpedantic -Wshadow -Wconversion
@@ -40,7 +41,9 @@ target_include_directories(cats PUBLIC
   $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
 target_link_libraries(cats
   PUBLIC Eigen3::Eigen Boost::headers
-  PRIVATE tomlplusplus::tomlplusplus fmt::fmt nlohmann_json::nlohmann_json Threads::Threads)
+  PRIVATE tomlplusplus::tomlplusplus fmt::fmt nlohmann_json::nlohmann_json Threads::Threads
+          SUNDIALS::cvode_shared SUNDIALS::nvecserial_shared SUNDIALS::sunlinsoldense_shared
+          SUNDIALS::sunmatrixdense_shared)
 set_target_properties(cats PROPERTIES POSITION_INDEPENDENT_CODE ON)
 cats_warnings(cats)
 

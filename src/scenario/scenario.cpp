@@ -10,6 +10,7 @@
 #include <fmt/ranges.h>
 #include <toml++/toml.h>
 
+#include "rig_params.hpp"
 #include "section.hpp"
 
 namespace cats {
@@ -201,7 +202,7 @@ Scenario load_scenario(const std::filesystem::path& file, const std::vector<std:
   for (const std::string& o : overrides) apply_override(root, o);
 
   static const std::set<std::string, std::less<>> kSections = {"scenario", "plant",   "initial", "load",      "reference",
-                                                               "control",  "pid",     "dobapc",  "integrator"};
+                                                               "control",  "pid",     "dobapc",  "integrator", "rig"};
   for (auto&& [key, node] : root) {
     if (!kSections.count(key.str())) {
       throw ScenarioError(fmt::format("{}:{}: unknown section or key '{}' (known sections: {})", fname,
@@ -296,18 +297,20 @@ Scenario load_scenario(const std::filesystem::path& file, const std::vector<std:
 
   Section integ = section(root, "integrator", fname);
   IntegratorSettings& is = sc.sim.integrator;
-  const std::string method = integ.choice("method", "dopri5", {"rk4", "dopri5"});
-  is.method = method == "rk4" ? IntegratorMethod::rk4 : IntegratorMethod::dopri5;
+  const std::string method = integ.choice("method", "dopri5", {"rk4", "dopri5", "cvode"});
+  is.method = method == "rk4" ? IntegratorMethod::rk4 : method == "cvode" ? IntegratorMethod::cvode : IntegratorMethod::dopri5;
   is.step_s = integ.number("step_s", is.step_s, Range::positive);
   is.rel_tol = integ.number("rel_tol", is.rel_tol, Range::positive);
   is.abs_tol = integ.number("abs_tol", is.abs_tol, Range::positive);
   is.max_step_s = integ.number("max_step_s", is.max_step_s, Range::positive);
   integ.finish();
+
+  sc.rig = detail::parse_rig(root, fname, sc.reduced, sc.load_lever_arm_m);
   return sc;
 }
 
 std::vector<std::string> controller_names() { return {"pid", "dobapc"}; }
-std::vector<std::string> plant_names() { return {"reduced"}; }
+std::vector<std::string> plant_names() { return {"reduced", "rig"}; }
 
 std::unique_ptr<Controller> make_controller(const Scenario& sc, const std::string& name) {
   if (name == "pid") return std::make_unique<Pid>(sc.pid);
@@ -319,6 +322,7 @@ std::unique_ptr<Plant> make_plant(const Scenario& sc) {
   if (sc.plant_model == "reduced") {
     return std::make_unique<ReducedPlant>(sc.reduced, sc.initial, sc.load_force_n, sc.load_lever_arm_m);
   }
+  if (sc.plant_model == "rig") return std::make_unique<RigPlant>(sc.reduced, sc.rig, sc.initial, sc.load_force_n, sc.load_lever_arm_m);
   throw ScenarioError(fmt::format("unknown plant model '{}' (known: {})", sc.plant_model, fmt::join(plant_names(), ", ")));
 }
 

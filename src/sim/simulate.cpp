@@ -7,7 +7,11 @@
 #include <stdexcept>
 
 #include <boost/numeric/odeint.hpp>
+#include <cvode/cvode.h>
 #include <fmt/format.h>
+#include <nvector/nvector_serial.h>
+#include <sunlinsol/sunlinsol_dense.h>
+#include <sunmatrix/sunmatrix_dense.h>
 
 namespace cats {
 namespace odeint = boost::numeric::odeint;
@@ -57,6 +61,103 @@ using Dopri5 = odeint::runge_kutta_dopri5<State>;
 using ControlledDopri5 =
     odeint::controlled_runge_kutta<Dopri5, ScaledErrorChecker, odeint::default_step_adjuster<double, double>,
                                    odeint::initially_resizer, odeint::explicit_error_stepper_fsal_tag>;
+
+// SUNDIALS CVODE (BDF, dense Newton). Everything is allocated in init(); the right-hand side
+// callback only wraps the N_Vector data in spans.
+class Cvode {
+ public:
+  Cvode() = default;
+  Cvode(const Cvode&) = delete;
+  Cvode& operator=(const Cvode&) = delete;
+  ~Cvode() {
+    if (mem_) CVodeFree(&mem_);
+    if (ls_) SUNLinSolFree(ls_);
+    if (a_) SUNMatDestroy(a_);
+    if (y_) N_VDestroy(y_);
+    if (abs_) N_VDestroy(abs_);
+    if (ctx_) SUNContext_Free(&ctx_);
+  }
+
+  // Returns an empty string or what failed.
+  std::string init(const ClosedLoop& loop, const State& z, const State& scale, const IntegratorSettings& s) {
+    loop_ = &loop;
+    const auto n = static_cast<sunindextype>(z.size());
+    if (SUNContext_Create(nullptr, &ctx_) != 0) return "SUNContext_Create failed";
+    y_ = N_VNew_Serial(n, ctx_);
+    abs_ = N_VNew_Serial(n, ctx_);
+    a_ = SUNDenseMatrix(n, n, ctx_);
+    if (!y_ || !abs_ || !a_) return "CVODE vector or matrix allocation failed";
+    ls_ = SUNLinSol_Dense(y_, a_, ctx_);
+    mem_ = CVodeCreate(CV_BDF, ctx_);
+    if (!ls_ || !mem_) return "CVODE solver allocation failed";
+    copy_in(z);
+    for (std::size_t i = 0; i < z.size(); ++i) N_VGetArrayPointer(abs_)[i] = s.abs_tol * scale[i];
+    if (CVodeInit(mem_, &Cvode::rhs, 0.0, y_) != CV_SUCCESS) return "CVodeInit failed";
+    CVodeSetUserData(mem_, this);
+    CVodeSVtolerances(mem_, s.rel_tol, abs_);
+    CVodeSetLinearSolver(mem_, ls_, a_);
+    CVodeSetMaxStep(mem_, s.max_step_s);
+    CVodeSetInitStep(mem_, std::min(s.step_s, s.max_step_s));
+    CVodeSetMaxNumSteps(mem_, 1000000);
+    CVodeSetErrHandlerFn(mem_, &Cvode::on_error, this);
+    return {};
+  }
+
+  // Integrates from t to exactly t_end, one internal step at a time. step(t, z) is called after
+  // each accepted step and returns false to stop. Returns false with message() on failure.
+  template <class StepFn>
+  bool advance(State& z, double& t, double t_end, StepFn&& step) {
+    if (reinit_) {
+      copy_in(z);
+      CVodeReInit(mem_, t, y_);
+      reinit_ = false;
+    }
+    CVodeSetStopTime(mem_, t_end);
+    while (t < t_end) {
+      double t_ret = t;
+      const int flag = CVode(mem_, t_end, y_, &t_ret, CV_ONE_STEP);
+      if (flag < 0) {
+        message_ = fmt::format("CVODE failed at t = {:.6g} s (flag {}): {}", t, flag, last_error_);
+        return false;
+      }
+      copy_out(z);
+      t = flag == CV_TSTOP_RETURN ? t_end : t_ret;
+      if (!step(t, z)) return false;
+    }
+    return true;
+  }
+
+  // The right-hand side jumped or z was changed outside the solver: restart from z.
+  void discontinuity() { reinit_ = true; }
+  [[nodiscard]] const std::string& message() const { return message_; }
+
+ private:
+  static int rhs(sunrealtype t, N_Vector y, N_Vector ydot, void* user) {
+    const auto* self = static_cast<const Cvode*>(user);
+    const std::size_t n = self->loop_->size();
+    self->loop_->rhs(t, std::span<const double>(N_VGetArrayPointer(y), n), std::span<double>(N_VGetArrayPointer(ydot), n));
+    for (std::size_t i = 0; i < n; ++i) {
+      if (!std::isfinite(N_VGetArrayPointer(ydot)[i])) return 1;  // recoverable: CVODE retries smaller
+    }
+    return 0;
+  }
+  static void on_error(int /*code*/, const char* /*module*/, const char* /*function*/, char* msg, void* user) {
+    static_cast<Cvode*>(user)->last_error_ = msg ? msg : "";
+  }
+  void copy_in(const State& z) { std::copy(z.begin(), z.end(), N_VGetArrayPointer(y_)); }
+  void copy_out(State& z) const { std::copy_n(N_VGetArrayPointer(y_), z.size(), z.begin()); }
+
+  const ClosedLoop* loop_ = nullptr;
+  SUNContext ctx_ = nullptr;
+  N_Vector y_ = nullptr;
+  N_Vector abs_ = nullptr;
+  SUNMatrix a_ = nullptr;
+  SUNLinearSolver ls_ = nullptr;
+  void* mem_ = nullptr;
+  bool reinit_ = false;
+  std::string message_;
+  std::string last_error_;
+};
 
 class Run {
  public:
@@ -122,14 +223,33 @@ class Run {
     dt_ = std::min(s_.integrator.step_s, s_.integrator.max_step_s);
   }
 
-  // The right-hand side jumped (a new sample): the stored first-same-as-last derivative is stale.
-  void discontinuity() { dopri5_.reset(); }
+  bool init_cvode(const State& z, const State& scale) {
+    error_ = cvode_.init(loop_, z, scale, s_.integrator);
+    return error_.empty();
+  }
+
+  bool cvode(State& z, double& t, double t_end) {
+    const bool ok = cvode_.advance(z, t, t_end, [this](double ts, const State& zs) {
+      ++steps_;
+      return healthy(ts, zs);
+    });
+    if (!ok && error_.empty()) error_ = cvode_.message();
+    return ok;
+  }
+
+  // The right-hand side jumped (a new sample): the stored first-same-as-last derivative is
+  // stale, and CVODE's history no longer describes the state.
+  void discontinuity() {
+    dopri5_.reset();
+    cvode_.discontinuity();
+  }
 
  private:
   const ClosedLoop& loop_;
   const SimulationSettings& s_;
   odeint::runge_kutta4<State> rk4_;
   ControlledDopri5 dopri5_;
+  Cvode cvode_;
   double dt_ = 0.0;
   std::size_t steps_ = 0;
   std::string error_;
@@ -190,6 +310,7 @@ SimulationResult simulate(const Plant& plant, const Controller& controller, cons
   Run run(loop, settings);
   run.set_names(result.state_names);
   if (settings.integrator.method == IntegratorMethod::dopri5) run.init_dopri5(scale);
+  bool ok = settings.integrator.method != IntegratorMethod::cvode || run.init_cvode(z, scale);
 
   const double ts = settings.sample_period_s;
   const double eps = 1e-9 * std::min(settings.output_period_s, sampled ? ts : settings.output_period_s);
@@ -197,8 +318,7 @@ SimulationResult simulate(const Plant& plant, const Controller& controller, cons
   std::size_t next_output = 0;
   std::size_t next_sample = 0;
   double held_u_v = 0.0;
-  bool ok = true;
-  while (true) {
+  while (ok) {
     const auto xp = loop.plant_part(z);
     const auto xc_const = loop.controller_part(z);
     const bool at_sample = sampled && static_cast<double>(next_sample) * ts <= t + eps;
@@ -232,8 +352,11 @@ SimulationResult simulate(const Plant& plant, const Controller& controller, cons
     if (next_output == outputs.size()) break;
     double t_next = outputs[next_output];
     if (sampled) t_next = std::min(t_next, static_cast<double>(next_sample) * ts);
-    ok = settings.integrator.method == IntegratorMethod::rk4 ? run.rk4(z, t, t_next) : run.dopri5(z, t, t_next);
-    if (!ok) break;
+    switch (settings.integrator.method) {
+      case IntegratorMethod::rk4: ok = run.rk4(z, t, t_next); break;
+      case IntegratorMethod::dopri5: ok = run.dopri5(z, t, t_next); break;
+      case IntegratorMethod::cvode: ok = run.cvode(z, t, t_next); break;
+    }
   }
 
   result.complete = ok;

@@ -12,6 +12,7 @@
 #include "cats/control/dobapc.hpp"
 #include "cats/control/pid.hpp"
 #include "cats/plant/reduced.hpp"
+#include "cats/plant/rig.hpp"
 #include "cats/signal.hpp"
 #include "cats/sim/simulate.hpp"
 
@@ -37,6 +38,7 @@ struct Scenario {
   SimulationSettings sim;
   PidParams pid;
   DobapcParams dobapc;
+  RigParams rig;  // [rig]: used when plant_model == "rig" (docs/rig.md)
 };
 
 // Reads and validates a scenario. overrides are "section.key=value" (value in TOML syntax,

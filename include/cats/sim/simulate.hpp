@@ -12,14 +12,15 @@ namespace cats {
 enum class IntegratorMethod {
   rk4,     // classical fixed-step Runge–Kutta (Boost.Odeint runge_kutta4)
   dopri5,  // adaptive Dormand–Prince 5(4) with error control (Boost.Odeint)
+  cvode,   // SUNDIALS CVODE: variable-order BDF, Newton with a dense direct solver (stiff plants)
 };
 
 struct IntegratorSettings {
   IntegratorMethod method = IntegratorMethod::dopri5;
   double step_s = 1e-5;      // rk4: the step; dopri5: the first trial step
-  double rel_tol = 1e-8;     // dopri5: relative tolerance
-  double abs_tol = 1e-8;     // dopri5: absolute tolerance, in units of each state's typical scale
-  double max_step_s = 1e-3;  // dopri5: largest step
+  double rel_tol = 1e-8;     // dopri5, cvode: relative tolerance
+  double abs_tol = 1e-8;     // dopri5, cvode: absolute tolerance, in units of each state's typical scale
+  double max_step_s = 1e-3;  // dopri5, cvode: largest step
 };
 
 struct SimulationSettings {

@@ -1,0 +1,16 @@
+#pragma once
+// Internal: the [rig] section of a scenario file (docs/rig.md lists every key).
+#include <string>
+
+#include <toml++/toml.h>
+
+#include "cats/plant/rig.hpp"
+
+namespace cats::detail {
+
+// Reads [rig] and its sub-tables over default_rig_params(table1, load_lever_arm_m). Unknown keys
+// are errors. Throws ScenarioError.
+[[nodiscard]] RigParams parse_rig(const toml::table& root, const std::string& file, const ReducedParams& table1,
+                                  double load_lever_arm_m);
+
+}  // namespace cats::detail
