@@ -129,7 +129,9 @@ struct RigSensors {
   double displacement_resolution_m = 1e-6;   // ours (magnetostrictive sensor)
   double displacement_offset_i_m = 0.0;
   double displacement_offset_ii_m = 0.0;
-  double pressure_resolution_pa = 500.0;     // ours (16 bit over 0–400 bar, rounded)
+  // 0: an analog transmitter (ours). A resolution here quantizes a continuous signal; with dobapc
+  // in continuous mode that makes u chatter (docs/rig.md, measured).
+  double pressure_resolution_pa = 0.0;
   double pressure_offset_a_pa = 0.0;          // sensor on the I+IV line
   double pressure_offset_b_pa = 0.0;          // sensor on the II+III line
 };
