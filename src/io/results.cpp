@@ -41,7 +41,8 @@ std::string metrics_json(const Scenario& scenario, const RunOutput& run) {
   j["controller"] = run.controller;
   j["plant"] = scenario.plant_model;
   j["mode"] = scenario.sim.mode == ControlMode::sampled ? "sampled" : "continuous";
-  j["integrator"] = scenario.sim.integrator.method == IntegratorMethod::rk4 ? "rk4" : "dopri5";
+  const IntegratorMethod method = scenario.sim.integrator.method;
+  j["integrator"] = method == IntegratorMethod::rk4 ? "rk4" : method == IntegratorMethod::cvode ? "cvode" : "dopri5";
   j["complete"] = run.result.complete;
   if (!run.result.complete) j["error"] = run.result.error;
   j["end_time_s"] = run.result.end_time_s;

@@ -17,7 +17,7 @@ enum class IntegratorMethod {
 
 struct IntegratorSettings {
   IntegratorMethod method = IntegratorMethod::dopri5;
-  double step_s = 1e-5;      // rk4: the step; dopri5: the first trial step
+  double step_s = 1e-5;      // rk4: the step; dopri5, cvode: the first trial step
   double rel_tol = 1e-8;     // dopri5, cvode: relative tolerance
   double abs_tol = 1e-8;     // dopri5, cvode: absolute tolerance, in units of each state's typical scale
   double max_step_s = 1e-3;  // dopri5, cvode: largest step
