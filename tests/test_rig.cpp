@@ -277,19 +277,25 @@ std::vector<double> key_metrics(const RunOutput& o) {
 }
 
 TEST(Rig, HalvingTheCvodeToleranceMovesThePaperRigMetricsLessThanOnePercent) {
-  const Scenario sc = load_scenario(scenario_path("paper-rig.toml"));
-  ASSERT_EQ(sc.sim.integrator.method, IntegratorMethod::cvode);
-  Scenario fine = sc;
-  fine.sim.integrator.rel_tol /= 2.0;
-  fine.sim.integrator.abs_tol /= 2.0;
+  const Scenario paper_rig = load_scenario(scenario_path("paper-rig.toml"));
+  ASSERT_EQ(paper_rig.sim.integrator.method, IntegratorMethod::cvode);
   const char* names[] = {"max |e|", "max |e| after 0.3 s", "RMS e", "max |u|"};
+  // With the quantized displacement sensors the max-error metrics are whole micrometres; ideal
+  // sensors make every metric continuous in the tolerance.
+  for (const bool ideal_sensors : {false, true})
   for (const std::string controller : {"pid", "dobapc"}) {
+    Scenario sc = paper_rig;
+    sc.rig.sensors.ideal = ideal_sensors;
+    Scenario fine = sc;
+    fine.sim.integrator.rel_tol /= 2.0;
+    fine.sim.integrator.abs_tol /= 2.0;
     const RunOutput a = run_scenario(sc, controller);
     const RunOutput b = run_scenario(fine, controller);
     ASSERT_TRUE(a.result.complete && b.result.complete);
     const auto ma = key_metrics(a), mb = key_metrics(b);
     for (std::size_t i = 0; i < ma.size(); ++i) {
-      EXPECT_LT(std::abs(ma[i] - mb[i]), 0.01 * std::abs(ma[i])) << controller << " " << names[i] << ": " << ma[i] << " vs " << mb[i];
+      EXPECT_LT(std::abs(ma[i] - mb[i]), 0.01 * std::abs(ma[i]))
+          << controller << (ideal_sensors ? " (ideal sensors) " : " ") << names[i] << ": " << ma[i] << " vs " << mb[i];
     }
   }
 }
