@@ -33,7 +33,7 @@ ideal_except() {  # component left real ("" for none): prints --set arguments
 echo "| rig | pid max abs e (m) | pid max abs e after 0.3 s (m) | pid RMS e (m) | pid max abs u (V) | dobapc max abs e (m) | dobapc max abs e after 0.3 s (m) | dobapc RMS e (m) | dobapc max abs u (V) |"
 echo "|---|---|---|---|---|---|---|---|---|"
 # shellcheck disable=SC2046
-metrics "reduced model eq. (7) (scenarios/paper.toml)" --set plant.model=reduced
+metrics "reduced model eq. (7) (paper-rig.toml with plant.model = reduced: cvode at 1e-7)" --set plant.model=reduced
 # shellcheck disable=SC2046
 metrics "all ideal" $(ideal_except "")
 for k in "${COMPONENTS[@]}"; do
