@@ -18,7 +18,14 @@
 namespace cats {
 namespace {
 
-std::string method_name(IntegratorMethod m) { return m == IntegratorMethod::rk4 ? "rk4" : "dopri5"; }
+std::string method_name(IntegratorMethod m) {
+  switch (m) {
+    case IntegratorMethod::rk4: return "rk4";
+    case IntegratorMethod::dopri5: return "dopri5";
+    case IntegratorMethod::cvode: return "cvode";
+  }
+  return "?";
+}
 
 // paper.toml with extra overrides, run with its own controller unless one is named.
 RunOutput run_paper(std::vector<std::string> overrides, const std::string& controller = "pid") {
@@ -114,6 +121,9 @@ class EveryIntegrator : public ::testing::TestWithParam<IntegratorMethod> {
   // Settings that make each integrator accurate on the paper's loop.
   [[nodiscard]] std::vector<std::string> accurate() const {
     if (GetParam() == IntegratorMethod::rk4) return {"integrator.method=rk4", "integrator.step_s=1e-4"};
+    if (GetParam() == IntegratorMethod::cvode) {
+      return {"integrator.method=cvode", "integrator.rel_tol=1e-10", "integrator.abs_tol=1e-10"};
+    }
     return {"integrator.method=dopri5", "integrator.rel_tol=1e-9", "integrator.abs_tol=1e-9"};
   }
 };
@@ -217,7 +227,7 @@ TEST_P(EveryIntegrator, ClosedValveLeakageMatchesTheExponential) {
 }
 
 INSTANTIATE_TEST_SUITE_P(Integrators, EveryIntegrator,
-                         ::testing::Values(IntegratorMethod::rk4, IntegratorMethod::dopri5),
+                         ::testing::Values(IntegratorMethod::rk4, IntegratorMethod::dopri5, IntegratorMethod::cvode),
                          [](const ::testing::TestParamInfo<IntegratorMethod>& param_info) { return method_name(param_info.param); });
 
 // ---- contract ----
