@@ -159,6 +159,7 @@ TEST(Dobapc, ProjectionKeepsTorqueEstimateInsideItsBounds) {
   for (ControlMode mode : {ControlMode::continuous, ControlMode::sampled}) {
     sc.sim.mode = mode;
     sc.sim.sample_period_s = 1e-4;
+    sc.dobapc.sample_period_s = mode == ControlMode::sampled ? 1e-4 : 0.0;
     const RunOutput run = run_scenario(sc, "dobapc");
     const std::vector<double> t_hat = run.result.trajectory.column_values("t_hat_nm");
     const double top = *std::max_element(t_hat.begin(), t_hat.end());
@@ -268,6 +269,7 @@ TEST(Dobapc, SampledAtAShortPeriodStaysCloseToContinuous) {
   const RunOutput cont = run_scenario(sc, "dobapc");
   sc.sim.mode = ControlMode::sampled;
   sc.sim.sample_period_s = 1e-5;
+  sc.dobapc.sample_period_s = 1e-5;
   const RunOutput samp = run_scenario(sc, "dobapc");
   ASSERT_TRUE(samp.result.complete) << samp.result.error;
   const auto xc = cont.result.trajectory.column_values("x_m");

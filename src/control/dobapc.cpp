@@ -1,6 +1,7 @@
 #include "cats/control/dobapc.hpp"
 
 #include <algorithm>
+#include <cassert>
 #include <cmath>
 #include <limits>
 
@@ -120,6 +121,8 @@ double Dobapc::limited_command_and_derivative(std::span<const double> xc, const 
 void Dobapc::advance(std::span<double> xc, const Measurement& y, const Reference& r, double u_applied_v,
                      double period_s) const noexcept {
   const double t_old = xc[1], b_old = xc[2];
+  assert((p_.discretisation == DobapcDiscretisation::euler || p_.sample_period_s == period_s) &&
+         "zoh: DobapcParams::sample_period_s must be the sample period");
   Controller::advance(xc, y, r, u_applied_v, period_s);
   // eq. (12) after a discrete step: clamp into the bounds. An update that is not a number (the
   // observer has already diverged, which the simulator reports) keeps the previous, bounded value.

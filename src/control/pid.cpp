@@ -1,5 +1,7 @@
 #include "cats/control/pid.hpp"
 
+#include <cassert>
+
 namespace cats {
 namespace {
 
@@ -15,18 +17,20 @@ double current_sample_weight(PidDiscretisation d) noexcept {
 
 }  // namespace
 
+bool Pid::filtered() const noexcept { return p_.derivative_source == DerivativeSource::filtered_difference; }
+
 void Pid::initial_state(std::span<double> xc) const noexcept {
   xc[0] = 0.0;
-  xc[1] = p_.initial_position_m;
+  if (filtered()) xc[1] = p_.initial_position_m;
 }
 
 void Pid::state_scale(std::span<double> scale) const noexcept {
   scale[0] = 1e-3;
-  scale[1] = 1e-3;
+  if (filtered()) scale[1] = 1e-3;
 }
 
 double Pid::velocity_mps(std::span<const double> xc, const Measurement& y) const noexcept {
-  if (p_.derivative_source == DerivativeSource::measured) return y.v_mps;
+  if (!filtered()) return y.v_mps;
   const double tau = p_.derivative_filter_time_constant_s;
   return (y.x_m - xc[1]) / (tau + p_.sample_period_s);  // sample_period_s = 0: continuous form
 }
@@ -47,15 +51,18 @@ void Pid::derivative(std::span<const double> xc, const Measurement& y, const Ref
     const bool limited = u != u_applied_v;
     if (limited && e * u > 0.0) dxc[0] = 0.0;
   }
-  dxc[1] = p_.derivative_source == DerivativeSource::filtered_difference ? velocity_mps(xc, y) : 0.0;
+  if (filtered()) dxc[1] = velocity_mps(xc, y);
 }
 
 void Pid::advance(std::span<double> xc, const Measurement& y, const Reference& r, double u_applied_v,
                   double period_s) const noexcept {
+  assert((p_.sample_period_s == period_s ||
+          (p_.discretisation == PidDiscretisation::euler && !filtered())) &&
+         "PidParams::sample_period_s must be the sample period");
   std::array<double, 2> rate{};
-  derivative(xc, y, r, u_applied_v, rate);
+  derivative(xc, y, r, u_applied_v, std::span<double>(rate.data(), xc.size()));
   xc[0] += period_s * rate[0];  // S += Ts·e for every rule (pid.hpp)
-  if (p_.derivative_source == DerivativeSource::filtered_difference) {
+  if (filtered()) {
     xc[1] = y.x_m - p_.derivative_filter_time_constant_s * velocity_mps(xc, y);  // w_k = x_k − τ·v_k
   }
 }

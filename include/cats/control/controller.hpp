@@ -5,6 +5,7 @@
 //  - sampled: command() and advance() called every sample period, u held in between (ZOH).
 // A controller sees only Measurement (sensors) and Reference, never the load or the damping.
 #include <array>
+#include <cassert>
 #include <cstddef>
 #include <span>
 #include <string_view>
@@ -76,6 +77,7 @@ inline double Controller::limited_command_and_derivative(std::span<const double>
 
 inline void Controller::advance(std::span<double> xc, const Measurement& y, const Reference& r,
                                 double u_applied_v, double period_s) const noexcept {
+  assert(xc.size() <= kMaxControllerStates);
   std::array<double, kMaxControllerStates> rate{};
   const std::span<double> dxc(rate.data(), xc.size());
   derivative(xc, y, r, u_applied_v, dxc);

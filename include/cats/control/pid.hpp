@@ -45,8 +45,11 @@ class Pid final : public Controller {
   explicit Pid(PidParams params) : p_(params) {}
 
   [[nodiscard]] std::string_view name() const noexcept override { return "pid"; }
-  [[nodiscard]] std::size_t state_size() const noexcept override { return 2; }
-  [[nodiscard]] std::span<const std::string_view> state_names() const noexcept override { return kStateNames; }
+  // The filter memory w exists only with derivative_source = filtered_difference.
+  [[nodiscard]] std::size_t state_size() const noexcept override { return filtered() ? 2 : 1; }
+  [[nodiscard]] std::span<const std::string_view> state_names() const noexcept override {
+    return std::span<const std::string_view>(kStateNames).first(state_size());
+  }
   void initial_state(std::span<double> xc) const noexcept override;
   void state_scale(std::span<double> scale) const noexcept override;
   [[nodiscard]] double command(std::span<const double> xc, const Measurement& y,
@@ -56,6 +59,7 @@ class Pid final : public Controller {
   void advance(std::span<double> xc, const Measurement& y, const Reference& r, double u_applied_v,
                double period_s) const noexcept override;
 
+  [[nodiscard]] bool filtered() const noexcept;
   // The velocity the derivative term uses (m/s): measured, or the differentiator's output.
   [[nodiscard]] double velocity_mps(std::span<const double> xc, const Measurement& y) const noexcept;
   [[nodiscard]] const PidParams& params() const noexcept { return p_; }
