@@ -16,7 +16,7 @@ namespace cats::cli {
 namespace {
 
 struct Options : ScenarioOptions {
-  std::vector<std::string> controllers{"pid", "dobapc"};
+  std::string controllers = "pid,dobapc";
 };
 
 // One row of the comparison: a metric shown in display units, and what section 4 reports.
@@ -147,12 +147,13 @@ std::vector<Figure> paper_figures(const std::filesystem::path& dir, const std::v
 
 void cmd_compare(const Options& o) {
   const Scenario sc = load_scenario(o.scenario, o.overrides);
-  if (o.controllers.empty()) throw ScenarioError("--controllers: expected at least one controller name");
-  for (const std::string& c : o.controllers) (void)make_controller(sc, c);  // reject unknown names first
+  const std::vector<std::string> controllers = controller_list(o.controllers);
+  for (const std::string& c : controllers) (void)make_controller(sc, c);  // reject unknown names first
   const std::filesystem::path dir = o.out.empty() ? std::filesystem::path("results") / sc.name : std::filesystem::path(o.out);
+  prepare_out_dir(dir);
   std::vector<RunOutput> runs;
   bool all_ok = true;
-  for (const std::string& c : o.controllers) {
+  for (const std::string& c : controllers) {
     RunOutput out;
     {
       Progress bar(fmt::format("{} {}", sc.name, c));
@@ -189,7 +190,7 @@ void register_compare(CLI::App& app) {
       "Run several controllers on one scenario; write each run's files (DIR/<controller>/), a side-by-side table "
       "(DIR/comparison.txt, .md) and the paper's Figs 5-7 as PNG and SVG (DIR/figures/, needs gnuplot).");
   add_scenario_options(cmd, o);
-  cmd->add_option("--controllers", o.controllers, "Comma-separated controllers (default pid,dobapc)")->delimiter(',');
+  cmd->add_option("--controllers", o.controllers, "Comma-separated controllers (default pid,dobapc)");
   cmd->add_option("--out", o.out, "Output folder (default results/<scenario name>)");
   cmd->callback([] { guarded([] { cmd_compare(o); }); });
 }

@@ -17,8 +17,9 @@ struct Options : ScenarioOptions {
 
 void cmd_linearize(const Options& o) {
   Scenario sc = load_scenario(o.scenario, o.overrides);
-  if (!(o.at_s >= 0.0) || !std::isfinite(o.at_s)) {
-    throw ScenarioError(fmt::format("--at: expected a finite time >= 0 s, got {}", o.at_s));
+  if (!(o.at_s >= 0.0 && o.at_s <= sc.sim.duration_s)) {
+    throw ScenarioError(fmt::format("--at: expected a time within the scenario's [0, duration_s = {}] s, got {}",
+                                    sc.sim.duration_s, o.at_s));
   }
   const std::string name = o.controller.empty() ? sc.controller : o.controller;
   const auto plant = make_plant(sc);

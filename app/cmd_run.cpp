@@ -20,6 +20,7 @@ void cmd_run(const Options& o) {
   const std::string controller = o.controller.empty() ? sc.controller : o.controller;
   (void)make_controller(sc, controller);  // reject an unknown name before anything is written
   const std::filesystem::path dir = o.out.empty() ? default_out(sc, controller) : std::filesystem::path(o.out);
+  prepare_out_dir(dir);
   RunOutput out;
   {
     Progress bar(fmt::format("{} {}", sc.name, controller));

@@ -30,18 +30,6 @@ struct Options {
   std::string out;
 };
 
-std::vector<std::string> split_list(const std::string& text) {
-  std::vector<std::string> out;
-  std::size_t start = 0;
-  while (start <= text.size()) {
-    const auto comma = text.find(',', start);
-    std::string item = text.substr(start, comma == std::string::npos ? std::string::npos : comma - start);
-    if (!item.empty()) out.push_back(item);
-    if (comma == std::string::npos) break;
-    start = comma + 1;
-  }
-  return out;
-}
 
 std::optional<double> as_number(const std::string& v) {
   try {
@@ -120,12 +108,14 @@ void write_plot(const std::filesystem::path& dir, const SweepSpec& spec, const s
   std::string dat;
   double ymin = std::numeric_limits<double>::infinity(), ymax = 0.0;
   bool ypos = true;
+  bool any_finite = false;
   for (const auto& label : order) {
     if (curves[label].empty()) curves[label][0] = std::numeric_limits<double>::quiet_NaN();  // keep indices aligned
     dat += fmt::format("# {}\n", label);
     for (const auto& [xi, y] : curves[label]) {
       dat += fmt::format("{} {}\n", xs[xi], y);
       if (std::isnan(y)) continue;
+      any_finite = true;
       ypos = ypos && y > 0.0;
       ymin = std::min(ymin, y);
       ymax = std::max(ymax, y);
@@ -156,7 +146,11 @@ void write_plot(const std::filesystem::path& dir, const SweepSpec& spec, const s
     plot += fmt::format("{}{} with lines dt 2 lc rgb 'black' title {}", order.empty() ? "" : ", ", *o.threshold,
                         gp_quote(fmt::format("threshold {}", *o.threshold)));
   }
-  if (order.empty() && !o.threshold) plot = "set label 'no complete run' at graph 0.4, 0.5\nplot [0:1] NaN notitle";
+  if (!any_finite) {
+    plot = fmt::format("set label {} at graph 0.3, 0.5\nplot [0:1] NaN notitle",
+                       gp_quote(order.empty() ? "no complete run" : "no finite value of " + o.metric));
+    gp += "unset logscale y\n";
+  }
   gp += "set terminal pngcairo size 1000,650 noenhanced\nset output 'sweep.png'\n" + plot + "\n";
   gp += "set terminal svg size 1000,650 noenhanced\nset output 'sweep.svg'\n" + plot + "\nunset output\n";
   write_file_atomic(dir / "sweep.gp", gp);
@@ -172,7 +166,7 @@ void cmd_sweep(const Options& o) {
   spec.scenario = o.scenario;
   if (o.sets.empty()) throw ScenarioError("--set KEY=V1,V2,… is required (at least one swept key)");
   for (const auto& s : o.sets) spec.axes.push_back(parse_sweep_axis(s));
-  spec.controllers = split_list(o.controllers);
+  spec.controllers = controller_list(o.controllers);
   spec.seeds = o.seeds;
   validate_sweep(spec);
   {
@@ -222,8 +216,8 @@ void register_sweep(CLI::App& app) {
       ->allow_extra_args(false);
   cmd->add_option("--controllers", o.controllers, "Comma-separated controllers (default: pid,dobapc)");
   cmd->add_option("--seeds", o.seeds, "Seeds per grid point: scenario.seed + 0 … N−1 (default 1)")
-      ->check(CLI::PositiveNumber);
-  cmd->add_option("--jobs", o.jobs, "Worker threads (default: one per hardware thread)")->check(CLI::PositiveNumber);
+      ->check(positive_integer());
+  cmd->add_option("--jobs", o.jobs, "Worker threads (default: one per hardware thread)")->check(positive_integer());
   cmd->add_option("--metric", o.metric, "Metric to plot (default max_abs_error_after_0p3s_m)");
   cmd->add_option("--threshold", o.threshold, "Draw this value of the metric as a dashed line (e.g. 5e-5)");
   cmd->add_option("--out", o.out, "Output folder (default: results/<scenario name>/sweep)");

@@ -35,6 +35,16 @@ struct ScenarioOptions {
 };
 void add_scenario_options(CLI::App* cmd, ScenarioOptions& o);
 
+// "pid,dobapc" -> {"pid", "dobapc"}; throws ScenarioError for an empty list, an empty name or a
+// name given twice.
+[[nodiscard]] std::vector<std::string> controller_list(const std::string& text);
+
+// A CLI11 check: an integer >= 1.
+[[nodiscard]] CLI::Validator positive_integer();
+
+// Creates the output folder; throws ScenarioError (exit 2) if it cannot be made.
+void prepare_out_dir(const std::filesystem::path& dir);
+
 // results/<scenario name>/<leaf>
 [[nodiscard]] std::filesystem::path default_out(const Scenario& sc, const std::string& leaf);
 

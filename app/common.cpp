@@ -1,4 +1,7 @@
+#include <algorithm>
 #include <iostream>
+
+#include <fmt/format.h>
 
 #include "commands.hpp"
 
@@ -27,6 +30,48 @@ void add_scenario_options(CLI::App* cmd, ScenarioOptions& o) {
                   "Override a scenario key before validation, e.g. --set plant.bulk_modulus_pa=8e8 "
                   "or --set control.mode=sampled (repeatable)")
       ->allow_extra_args(false);
+}
+
+std::vector<std::string> controller_list(const std::string& text) {
+  std::vector<std::string> out;
+  std::size_t start = 0;
+  while (true) {
+    const auto comma = text.find(',', start);
+    std::string item = text.substr(start, comma == std::string::npos ? std::string::npos : comma - start);
+    if (item.empty()) throw ScenarioError(fmt::format("--controllers '{}': expected comma-separated names, got an empty one", text));
+    if (std::find(out.begin(), out.end(), item) != out.end()) {
+      throw ScenarioError(fmt::format("--controllers '{}': '{}' is named twice", text, item));
+    }
+    out.push_back(std::move(item));
+    if (comma == std::string::npos) break;
+    start = comma + 1;
+  }
+  return out;
+}
+
+CLI::Validator positive_integer() {
+  return CLI::Validator(
+      [](std::string& text) -> std::string {
+        std::size_t used = 0;
+        long long v = 0;
+        try {
+          v = std::stoll(text, &used);
+        } catch (const std::exception&) {
+          used = 0;
+        }
+        if (used != text.size() || text.empty() || v < 1) return "expected an integer >= 1, got '" + text + "'";
+        return {};
+      },
+      "INT>=1");
+}
+
+void prepare_out_dir(const std::filesystem::path& dir) {
+  std::error_code ec;
+  std::filesystem::create_directories(dir, ec);
+  if (ec || !std::filesystem::is_directory(dir)) {
+    throw ScenarioError(fmt::format("--out {}: cannot create the folder ({})", dir.string(),
+                                    ec ? ec.message() : "a file of that name exists"));
+  }
 }
 
 std::filesystem::path default_out(const Scenario& sc, const std::string& leaf) {

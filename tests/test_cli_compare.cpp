@@ -112,3 +112,29 @@ TEST(CliLinearize, NegativeTimeIsRejected) {
 }
 
 }  // namespace
+
+namespace {
+
+TEST(CliArguments, ControllerListsAndCountsAreCheckedWithClearMessages) {
+  const Outcome twice = run("compare " + kPaper + " --controllers pid,pid --out /tmp/cats_never_written");
+  EXPECT_EQ(twice.status, 2) << twice.out;
+  EXPECT_NE(twice.out.find("named twice"), std::string::npos) << twice.out;
+  const Outcome empty = run("compare " + kPaper + " --controllers , --out /tmp/cats_never_written");
+  EXPECT_EQ(empty.status, 2) << empty.out;
+  EXPECT_NE(empty.out.find("empty"), std::string::npos) << empty.out;
+  const Outcome jobs = run("sweep " + kPaper + " --set pid.kp_v_per_m=1,2 --jobs 0 --out /tmp/cats_never_written");
+  EXPECT_EQ(jobs.status, 2) << jobs.out;
+  EXPECT_NE(jobs.out.find("integer >= 1"), std::string::npos) << jobs.out;
+  EXPECT_FALSE(fs::exists("/tmp/cats_never_written"));
+}
+
+TEST(CliArguments, AnOutFolderThatCannotBeMadeIsAnInputError) {
+  const fs::path file = fresh_dir("out_is_file");
+  { std::ofstream(file.string()) << "x"; }
+  const Outcome o = run("run " + kPaper + " --out " + (file / "sub").string());
+  EXPECT_EQ(o.status, 2) << o.out;
+  EXPECT_NE(o.out.find("--out"), std::string::npos) << o.out;
+  fs::remove(file);
+}
+
+}  // namespace

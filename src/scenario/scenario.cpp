@@ -224,6 +224,12 @@ Scenario load_scenario(const std::filesystem::path& file, const std::vector<std:
   sc.description = meta.string("description", "");
   sc.sim.duration_s = meta.number("duration_s", 10.0, Range::positive);
   sc.sim.output_period_s = meta.number("output_period_s", 1e-3, Range::positive);
+  // Bounds on the work a scenario asks for, so that a typo (1e-300) is an error, not a hang.
+  constexpr double kMaxOutputRows = 1e7;
+  if (sc.sim.duration_s / sc.sim.output_period_s > kMaxOutputRows) {
+    meta.fail("output_period_s", fmt::format("expected at most {:g} output rows (duration_s / output_period_s), got {:.3g}",
+                                             kMaxOutputRows, sc.sim.duration_s / sc.sim.output_period_s));
+  }
   sc.seed = static_cast<std::uint64_t>(meta.integer("seed", 1, 0, 9007199254740992LL));
   sc.sim.sampling.seed = sc.seed;
   meta.finish();
@@ -261,6 +267,11 @@ Scenario load_scenario(const std::filesystem::path& file, const std::vector<std:
   const std::string mode = control.choice("mode", "continuous", {"continuous", "sampled"});
   sc.sim.mode = mode == "sampled" ? ControlMode::sampled : ControlMode::continuous;
   sc.sim.sample_period_s = control.number("sample_period_s", 1e-3, Range::positive);
+  constexpr double kMaxSamples = 1e8;
+  if (sc.sim.mode == ControlMode::sampled && sc.sim.duration_s / sc.sim.sample_period_s > kMaxSamples) {
+    control.fail("sample_period_s", fmt::format("expected at most {:g} samples (duration_s / sample_period_s), got {:.3g}",
+                                                kMaxSamples, sc.sim.duration_s / sc.sim.sample_period_s));
+  }
   sc.sim.command_limit_v = control.number("command_limit_v", 10.0, Range::positive);
   // Sampling effects of the actuator side (docs/sampling.md); off by default.
   sc.sim.sampling.delay_samples = control.number("delay_samples", 0.0, Range::non_negative);
@@ -351,6 +362,13 @@ Scenario load_scenario(const std::filesystem::path& file, const std::vector<std:
   d.model = parse_reduced(model, sc.reduced);
   model.finish();
   const double bound = default_torque_bound_nm(d.model);
+  {
+    const double lo = d.t_min_nm.value_or(-bound), hi = d.t_max_nm.value_or(bound);
+    if (d.t_hat0_nm < lo || d.t_hat0_nm > hi) {
+      dob.fail("t_hat0_nm", fmt::format("expected an initial estimate within the projection bounds [{:.6g}, {:.6g}] N·m, got {:.6g}",
+                                        lo, hi, d.t_hat0_nm));
+    }
+  }
   if (d.t_min_nm.value_or(-bound) >= d.t_max_nm.value_or(bound)) {
     dob.fail(d.t_max_nm ? "t_max_nm" : "t_min_nm", fmt::format("expected t_min_nm < t_max_nm, got [{}, {}]",
                                                               d.t_min_nm.value_or(-bound), d.t_max_nm.value_or(bound)));
@@ -368,6 +386,15 @@ Scenario load_scenario(const std::filesystem::path& file, const std::vector<std:
   is.rel_tol = integ.number("rel_tol", is.rel_tol, Range::positive);
   is.abs_tol = integ.number("abs_tol", is.abs_tol, Range::positive);
   is.max_step_s = integ.number("max_step_s", is.max_step_s, Range::positive);
+  constexpr double kMaxSteps = 1e9;
+  if (is.method == IntegratorMethod::rk4 && sc.sim.duration_s / is.step_s > kMaxSteps) {
+    integ.fail("step_s", fmt::format("expected at least duration_s / {:g} = {:.3g} s (at most {:g} steps), got {:.3g} s",
+                                     kMaxSteps, sc.sim.duration_s / kMaxSteps, kMaxSteps, is.step_s));
+  }
+  if (is.method != IntegratorMethod::rk4 && sc.sim.duration_s / is.max_step_s > kMaxSteps) {
+    integ.fail("max_step_s", fmt::format("expected at least duration_s / {:g} = {:.3g} s, got {:.3g} s", kMaxSteps,
+                                         sc.sim.duration_s / kMaxSteps, is.max_step_s));
+  }
   integ.finish();
 
   sc.rig = detail::parse_rig(root, fname, sc.reduced, sc.load_lever_arm_m);

@@ -219,8 +219,7 @@ class Run {
       } else {
         dt_ = dt;
         if (dt_ < 1e-14 * (1.0 + t)) {
-          error_ = fmt::format("step size underflow at t = {:.6g} s (dt = {:.3g} s)", t, dt_);
-          return false;
+          return fail(t, z, fmt::format("step size underflow, dt = {:.3g} s", dt_));
         }
       }
     }

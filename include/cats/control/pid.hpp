@@ -3,7 +3,7 @@
 //   u = kp·e + ki·∫e dt + kd·ė,   e = x_d − x1,   ė = ẋ_d − v
 // v is the measured velocity, or (derivative_source = filtered_difference) the displacement
 // passed through the first-order differentiator s/(τs + 1), for machines without a velocity
-// sensor. Memory xc = [∫e (m·s), w (m)], w the differentiator's low-passed position:
+// sensor. Memory xc = [∫e (m·s)], plus w (m) with the differentiator, its low-passed position:
 //   continuous  v = (x − w)/τ,  dw/dt = v
 //   sampled     v_k = (x_k − w_{k−1})/(τ + Ts),  w_k = x_k − τ·v_k   (backward Euler of the same)
 // Sampled mode integrates e by one of (docs/sampling.md):
@@ -12,6 +12,8 @@
 //   tustin          I_k = I_{k−1} + Ts·(e_{k−1} + e_k)/2
 // The state holds S_k = I_k + c·Ts·e_k (c = 0, 1, 1/2 resp.), so that advance() is the same
 // S += Ts·e for all three and command() adds the part that needs the current sample.
+// S starts at 0, i.e. I_0 = −c·Ts·e_0: zero whenever the run starts on its reference, as every
+// shipped scenario does.
 // Optional anti-windup by conditional integration (the integral stops while the command is
 // limited and e would drive it further); off by default so that eq. (29) is what runs.
 #include <array>
