@@ -154,17 +154,8 @@ void cmd_compare(const Options& o) {
   std::vector<RunOutput> runs;
   bool all_ok = true;
   for (const std::string& c : controllers) {
-    RunOutput out;
-    {
-      Progress bar(fmt::format("{} {}", sc.name, c));
-      out = run_scenario(sc, c, [&bar](double f) { bar(f); });
-    }
-    write_run(dir / c, sc, out);
-    if (!out.result.complete) {
-      std::cerr << fmt::format("cats: {} on {}: {}\n", c, sc.file.string(), out.result.error);
-      all_ok = false;
-    }
-    runs.push_back(std::move(out));
+    runs.push_back(run_and_write(sc, c, dir / c));
+    all_ok = all_ok && runs.back().result.complete;
   }
   const std::string text = table(sc, runs, false);
   std::cout << fmt::format("{}: {} plant, {} control, {} s\n\n{}", sc.name, sc.plant_model,

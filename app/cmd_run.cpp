@@ -21,18 +21,8 @@ void cmd_run(const Options& o) {
   (void)make_controller(sc, controller);  // reject an unknown name before anything is written
   const std::filesystem::path dir = o.out.empty() ? default_out(sc, controller) : std::filesystem::path(o.out);
   prepare_out_dir(dir);
-  RunOutput out;
-  {
-    Progress bar(fmt::format("{} {}", sc.name, controller));
-    out = run_scenario(sc, controller, [&bar](double f) { bar(f); });
-  }
-  write_run(dir, sc, out);
+  const RunOutput out = run_and_write(sc, controller, dir);
   const bool ok = out.result.complete;
-  if (!ok) {
-    std::cerr << fmt::format("cats: {} on {}: {}\n", controller, sc.file.string(), out.result.error);
-    std::cerr << fmt::format("cats: partial results (to t = {:.6g} s) in {}, marked incomplete\n",
-                             out.result.end_time_s, dir.string());
-  }
   std::cout << fmt::format("{} / {}: {} in {:.3f} s wall, {} steps\n", sc.name, controller,
                            ok ? "complete" : "INCOMPLETE", out.result.wall_time_s, out.result.steps);
   for (const auto& [name, value] : out.metrics) std::cout << fmt::format("  {:<36} {:.6g}\n", name, value);

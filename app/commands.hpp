@@ -6,6 +6,7 @@
 
 #include <CLI/CLI.hpp>
 
+#include "cats/run.hpp"
 #include "cats/scenario/scenario.hpp"
 
 namespace cats::cli {
@@ -44,6 +45,11 @@ void add_scenario_options(CLI::App* cmd, ScenarioOptions& o);
 
 // Creates the output folder; throws ScenarioError (exit 2) if it cannot be made.
 void prepare_out_dir(const std::filesystem::path& dir);
+
+// Runs one controller with a progress bar, writes dir/trajectory.csv and dir/metrics.json, and
+// says on stderr when the run stopped early (its files are then marked incomplete).
+[[nodiscard]] RunOutput run_and_write(const Scenario& sc, const std::string& controller,
+                                      const std::filesystem::path& dir);
 
 // results/<scenario name>/<leaf>
 [[nodiscard]] std::filesystem::path default_out(const Scenario& sc, const std::string& leaf);

@@ -3,7 +3,9 @@
 
 #include <fmt/format.h>
 
+#include "cats/io/results.hpp"
 #include "commands.hpp"
+#include "progress.hpp"
 
 namespace cats::cli {
 
@@ -72,6 +74,21 @@ void prepare_out_dir(const std::filesystem::path& dir) {
     throw ScenarioError(fmt::format("--out {}: cannot create the folder ({})", dir.string(),
                                     ec ? ec.message() : "a file of that name exists"));
   }
+}
+
+RunOutput run_and_write(const Scenario& sc, const std::string& controller, const std::filesystem::path& dir) {
+  RunOutput out;
+  {
+    Progress bar(fmt::format("{} {}", sc.name, controller));
+    out = run_scenario(sc, controller, [&bar](double f) { bar(f); });
+  }
+  write_run(dir, sc, out);
+  if (!out.result.complete) {
+    std::cerr << fmt::format("cats: {} on {}: {}\n", controller, sc.file.string(), out.result.error);
+    std::cerr << fmt::format("cats: partial results (to t = {:.6g} s) in {}, marked incomplete\n",
+                             out.result.end_time_s, dir.string());
+  }
+  return out;
 }
 
 std::filesystem::path default_out(const Scenario& sc, const std::string& leaf) {
