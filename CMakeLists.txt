@@ -85,7 +85,8 @@ install(DIRECTORY scenarios DESTINATION ${CMAKE_INSTALL_DATADIR}/cats)
 
 # The install tree works for a project outside ours: install into a fresh prefix under the
 # build tree, then configure, build and run tests/package against it with find_package(cats).
-if(CATS_BUILD_TESTS)
+# (Not with CATS_SANITIZE: the consumer would need the sanitizer runtimes too.)
+if(CATS_BUILD_TESTS AND NOT CATS_SANITIZE)
   add_test(NAME package_find_package
     COMMAND ${CMAKE_COMMAND}
       -DCATS_BUILD_DIR=${PROJECT_BINARY_DIR}
