@@ -8,7 +8,9 @@
 #include <array>
 #include <cstdlib>
 #include <filesystem>
+#include <memory>
 #include <string>
+#include <vector>
 
 #include <benchmark/benchmark.h>
 
@@ -150,6 +152,53 @@ BENCHMARK_CAPTURE(BM_PaperScenario, dobapc_rk4, std::string("dobapc"), cats::Int
     ->Unit(benchmark::kMillisecond);
 BENCHMARK_CAPTURE(BM_PaperScenario, dobapc_dopri5, std::string("dobapc"), cats::IntegratorMethod::dopri5)
     ->Unit(benchmark::kMillisecond);
+
+// The virtual test rig (10 states) from scenarios/paper-rig.toml, at its initial state.
+void BM_RigDerivative(benchmark::State& state) {
+  std::unique_ptr<cats::Plant> plant;
+  try {
+    plant = cats::make_plant(cats::load_scenario(scenario_dir() / "paper-rig.toml"));
+  } catch (const std::exception& e) {
+    state.SkipWithError(e.what());
+    return;
+  }
+  std::vector<double> x(plant->state_size()), dxdt(plant->state_size());
+  plant->initial_state(x);
+  double t = kTime_s;
+  double u = 0.5;
+  for (auto _ : state) {
+    benchmark::DoNotOptimize(x.data());
+    benchmark::DoNotOptimize(t);
+    benchmark::DoNotOptimize(u);
+    plant->derivative(t, x, u, dxdt);
+    benchmark::DoNotOptimize(dxdt.data());
+  }
+}
+BENCHMARK(BM_RigDerivative);
+
+// The paper's test on the rig, as shipped (CVODE BDF at 1e-7).
+void BM_PaperRigScenario(benchmark::State& state, const std::string& controller) {
+  cats::Scenario scenario;
+  try {
+    scenario = cats::load_scenario(scenario_dir() / "paper-rig.toml");
+  } catch (const std::exception& e) {
+    state.SkipWithError(e.what());
+    return;
+  }
+  std::size_t steps = 0;
+  for (auto _ : state) {
+    cats::RunOutput run = cats::run_scenario(scenario, controller);
+    if (!run.result.complete) {
+      state.SkipWithError(run.result.error.c_str());
+      break;
+    }
+    steps = run.result.steps;
+    benchmark::DoNotOptimize(run);
+  }
+  state.counters["steps"] = static_cast<double>(steps);
+}
+BENCHMARK_CAPTURE(BM_PaperRigScenario, pid_cvode, std::string("pid"))->Unit(benchmark::kMillisecond);
+BENCHMARK_CAPTURE(BM_PaperRigScenario, dobapc_cvode, std::string("dobapc"))->Unit(benchmark::kMillisecond);
 
 }  // namespace
 
