@@ -4,6 +4,7 @@
 #include <cstdio>
 #include <cmath>
 #include <functional>
+#include <random>
 #include <string>
 #include <vector>
 
@@ -133,6 +134,33 @@ TEST(Rig, MassIsConservedInEveryChamber) {
     EXPECT_GT(y[n + kRigNodes + j], 1e-6 * m0[j]) << names[j] << ": the test must move oil through the node";
     EXPECT_NEAR(change, flowed, 1e-9 * scale) << names[j] << ": Δ(ρV) = " << change << ", ∫ρQ dt = " << flowed;
     std::printf("%-18s m0 %.6e  throughput %.6e  residual %.3e\n", names[j], m0[j], y[n + kRigNodes + j], change - flowed);
+  }
+}
+
+// The node balances against the circuit's boundary: every flow between two nodes must leave one
+// and enter the other, so the node inflows sum to what crosses the boundary. A sign error in an
+// internal flow (directional valve, internal leakage) breaks this; the chamber test above, which
+// integrates the model's own inflows, would not see it.
+TEST(Rig, InternalFlowsCancelInTheGlobalBalance) {
+  const Scenario sc = load_scenario(scenario_path("paper-rig.toml"), {"rig.circuit.reversal_time_s=1"});
+  const RigPlant rig = make_rig(sc);
+  std::mt19937_64 rng(44);
+  std::uniform_real_distribution<double> unit(0.0, 1.0);
+  for (int trial = 0; trial < 200; ++trial) {
+    std::vector<double> x(rig.state_size());
+    x[0] = 2e-4 * (unit(rng) - 0.5);
+    x[1] = 2e-3 * (unit(rng) - 0.5);
+    for (std::size_t n = 2; n < 8; ++n) x[n] = 2.5e7 * unit(rng);
+    x[8] = 20.0 * (unit(rng) - 0.5);
+    x[9] = 0.0;
+    const double t = 2.0 * unit(rng);  // before, during and after the reversal at 1 s
+    const RigTerms k = rig.terms(t, x, 10.0 * (unit(rng) - 0.5));
+    double sum = 0.0, size = std::abs(k.boundary_inflow_m3_per_s);
+    for (double q : k.inflow_m3_per_s) {
+      sum += q;
+      size += std::abs(q);
+    }
+    ASSERT_NEAR(sum, k.boundary_inflow_m3_per_s, 1e-12 * size) << "trial " << trial << ", seed 44, t = " << t;
   }
 }
 
@@ -300,7 +328,7 @@ TEST(Rig, HalvingTheCvodeToleranceMovesThePaperRigMetricsLessThanOnePercent) {
   }
 }
 
-TEST(Rig, CvodeAgreesWithDopri5OnThePaperScenario) {
+TEST(Rig, CvodeAgreesWithDopri5OnTheReducedPaperScenario) {
   Scenario sc = load_scenario(scenario_path("paper.toml"));
   for (const std::string controller : {"pid", "dobapc"}) {
     const RunOutput ref = run_scenario(sc, controller);
@@ -325,6 +353,54 @@ TEST(Rig, CvodeAgreesWithDopri5OnThePaperScenario) {
               0.01 * max_abs(ds.result.trajectory.column_values("error_m")))
         << controller << " sampled";
   }
+}
+
+// The cutterhead reversing between two output instants (the rig declares the reversal and the
+// end of the directional valve's travel as breakpoints): CVODE agrees with a tight dopri5 run.
+// Ideal sensors, so x is the true displacement.
+TEST(Rig, CvodeAgreesWithDopri5AcrossAReversalOffTheOutputGrid) {
+  const std::vector<std::string> set = {"rig.circuit.reversal_time_s=2.0003", "rig.sensors.ideal=true",
+                                        "scenario.duration_s=3"};
+  Scenario cv = load_scenario(scenario_path("rig-reversal.toml"), set);
+  Scenario dp = cv;
+  cv.sim.integrator.method = IntegratorMethod::cvode;
+  dp.sim.integrator.method = IntegratorMethod::dopri5;
+  dp.sim.integrator.rel_tol = dp.sim.integrator.abs_tol = 1e-10;
+  const RigPlant plant = make_rig(cv);
+  const std::vector<double> breaks = plant.breakpoints_s();
+  ASSERT_EQ(breaks.size(), 2u);
+  EXPECT_DOUBLE_EQ(breaks[0], 2.0003);
+  for (const std::string controller : {"pid", "dobapc"}) {
+    const RunOutput a = run_scenario(cv, controller);
+    const RunOutput b = run_scenario(dp, controller);
+    ASSERT_TRUE(a.result.complete && b.result.complete) << a.result.error << b.result.error;
+    const double max_error = max_abs(b.result.trajectory.column_values("error_m"));
+    EXPECT_LT(max_abs_diff(a.result.trajectory.column_values("x_m"), b.result.trajectory.column_values("x_m")),
+              0.01 * max_error)
+        << controller;
+  }
+}
+
+TEST(Rig, DirectionalValveSwitchesThePairsOverItsTransitionTime) {
+  const Scenario sc = load_scenario(scenario_path("rig-reversal.toml"));
+  const RigPlant plant = make_rig(sc);
+  const double t0 = sc.rig.circuit.reversal_time_s;
+  const double tr = sc.rig.circuit.directional_transition_s;
+  ASSERT_GT(t0, 0.0);
+  ASSERT_GT(tr, 0.0);
+  EXPECT_TRUE(plant.pair_a_active(t0 - 1e-6));
+  EXPECT_FALSE(plant.pair_a_active(t0 + 1e-6));
+  EXPECT_DOUBLE_EQ(plant.directional_position(t0 - 1e-6), 0.0);
+  EXPECT_NEAR(plant.directional_position(t0 + 0.5 * tr), 0.5, 1e-12);  // a linear stroke
+  EXPECT_NEAR(plant.directional_position(t0 + tr), 1.0, 1e-12);
+  EXPECT_DOUBLE_EQ(plant.directional_position(t0 + 2.0 * tr), 1.0);
+  for (const std::string controller : {"pid", "dobapc"}) {
+    const RunOutput run = run_scenario(sc, controller);
+    ASSERT_TRUE(run.result.complete) << controller << ": " << run.result.error;
+    EXPECT_LT(metric(run.metrics, "max_abs_error_m"), 0.5e-3) << controller;
+  }
+  const RunOutput cw = run_scenario(load_scenario(scenario_path("rig-clockwise.toml")), "dobapc");
+  ASSERT_TRUE(cw.result.complete) << cw.result.error;
 }
 
 TEST(Rig, ScenarioRejectsUnknownRigKeysAndBadReliefBand) {

@@ -95,6 +95,13 @@ bool RigPlant::pair_a_active(double t_s) const noexcept {
   return ccw != reversed;
 }
 
+std::vector<double> RigPlant::breakpoints_s() const {
+  const auto& k = r_.circuit;
+  if (k.reversal_time_s < 0.0) return {};
+  if (k.ideal || k.directional_transition_s <= 0.0) return {k.reversal_time_s};
+  return {k.reversal_time_s, k.reversal_time_s + k.directional_transition_s};
+}
+
 double RigPlant::direction_sign(double t_s) const noexcept { return pair_a_active(t_s) ? 1.0 : -1.0; }
 
 double RigPlant::directional_position(double t_s) const noexcept {
@@ -148,6 +155,7 @@ RigTerms RigPlant::terms(double t_s, std::span<const double> x, double u_v) cons
       k.volume_m3[cap] += p_.initial_volume_m3 + A * xi;
       k.volume_rate_m3_per_s[cap] += A * vi;
       k.inflow_m3_per_s[cap] -= leak_in * p[cap];
+      k.boundary_inflow_m3_per_s -= leak_in * p[cap];
       f = p[cap] * A;
     } else {
       k.volume_m3[cap] += cyl.cap_dead_volume_m3 + cyl.cap_hose_volume_m3 + A * (half + xi);
@@ -156,7 +164,9 @@ RigTerms RigPlant::terms(double t_s, std::span<const double> x, double u_v) cons
       k.volume_rate_m3_per_s[rod] -= Ar * vi;
       const double q_int = leak_in * (p[cap] - p[rod]);
       k.inflow_m3_per_s[cap] -= q_int;
-      k.inflow_m3_per_s[rod] += q_int - leak_out * (p[rod] - pt) - k_drain_ * root_reg(p[rod] - pt, cir.laminar_transition_pa);
+      const double q_out = leak_out * (p[rod] - pt) + k_drain_ * root_reg(p[rod] - pt, cir.laminar_transition_pa);
+      k.inflow_m3_per_s[rod] += q_int - q_out;
+      k.boundary_inflow_m3_per_s -= q_out;
       f = p[cap] * A - p[rod] * Ar;
     }
     if (!r_.seals.ideal) {
@@ -188,6 +198,7 @@ RigTerms RigPlant::terms(double t_s, std::span<const double> x, double u_v) cons
   }
 
   // Circuit of Fig 2.
+  k.boundary_inflow_m3_per_s += k.servo_flow_m3_per_s;
   if (cir.ideal) {
     k.inflow_m3_per_s[active] += k.servo_flow_m3_per_s;
     k.directional_position = a_active ? 0.0 : 1.0;
@@ -203,6 +214,7 @@ RigTerms RigPlant::terms(double t_s, std::span<const double> x, double u_v) cons
     const double span = cir.relief_full_open_pressure_pa - cir.relief_cracking_pressure_pa;
     const double opening = std::clamp((p[low_line] - cir.relief_cracking_pressure_pa) / span, 0.0, 1.0);
     k.relief_flow_m3_per_s = k_relief_ * opening * root_reg(p[low_line] - pt, dp_tr);
+    k.boundary_inflow_m3_per_s += q_orifice - k.relief_flow_m3_per_s;
     k.inflow_m3_per_s[valve_line] += k.servo_flow_m3_per_s - q_av - q_bv;
     k.inflow_m3_per_s[low_line] += q_orifice - k.relief_flow_m3_per_s - q_al - q_bl;
     k.inflow_m3_per_s[cap_a] += q_av + q_al;

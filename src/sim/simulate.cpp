@@ -331,11 +331,19 @@ SimulationResult simulate(const Plant& plant, const Controller& controller, cons
   std::size_t next_sample = 0;
   double held_u_v = 0.0;  // the limited command of the last sample, before DAC and delay
   SampledIo io(settings.sampling, ts, settings.command_limit_v);  // sampling.hpp; idle if continuous
+  std::vector<double> breaks = plant.breakpoints_s();
+  std::sort(breaks.begin(), breaks.end());
+  std::size_t next_break = 0;
+  while (next_break < breaks.size() && breaks[next_break] <= 0.0) ++next_break;
   while (ok) {
     const auto xp = loop.plant_part(z);
     const auto xc_const = loop.controller_part(z);
     const bool at_sample = sampled && static_cast<double>(next_sample) * ts <= t + eps;
     const bool at_output = next_output < outputs.size() && outputs[next_output] <= t + eps;
+    if (next_break < breaks.size() && breaks[next_break] <= t + eps) {
+      while (next_break < breaks.size() && breaks[next_break] <= t + eps) ++next_break;
+      run.discontinuity();
+    }
     Measurement y{};
     Measurement y_sensed{};
     Reference r{};
@@ -379,6 +387,7 @@ SimulationResult simulate(const Plant& plant, const Controller& controller, cons
       // A delayed command lands between samples; one that lands on a sample is applied there.
       if (io.next_due_s() < t_next - eps) t_next = io.next_due_s();
     }
+    if (next_break < breaks.size() && breaks[next_break] < t_next - eps) t_next = breaks[next_break];
     switch (settings.integrator.method) {
       case IntegratorMethod::rk4: ok = run.rk4(z, t, t_next); break;
       case IntegratorMethod::dopri5: ok = run.dopri5(z, t, t_next); break;

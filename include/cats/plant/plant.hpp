@@ -3,6 +3,7 @@
 #include <cstddef>
 #include <span>
 #include <string_view>
+#include <vector>
 
 namespace cats {
 
@@ -38,6 +39,10 @@ class Plant {
 
   // The true load torque acting on the drive box (logged, never shown to a controller).
   [[nodiscard]] virtual double load_torque_nm(double t_s) const noexcept = 0;
+
+  // Times at which the right-hand side jumps or kinks by design (a valve switching, say): the
+  // simulator stops there and restarts its integrator, as at a new sample. Called once per run.
+  [[nodiscard]] virtual std::vector<double> breakpoints_s() const { return {}; }
 
   // True when x has left the region where the model means anything (beyond the check for
   // non-finite values, which the simulator does itself). Writes a short reason.

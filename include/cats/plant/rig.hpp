@@ -169,6 +169,9 @@ struct RigTerms {
   std::array<double, kRigNodes> bulk_modulus_pa{};
   std::array<bool, kRigNodes> frozen{};  // node held at its initial pressure (ideal forms)
   double servo_flow_m3_per_s = 0.0;      // out of port B
+  // Net flow into the circuit across its boundary (from supply, to tank, leaking out), summed
+  // apart from the node balances: Σ inflow_m3_per_s must equal it (internal flows cancel).
+  double boundary_inflow_m3_per_s = 0.0;
   double relief_flow_m3_per_s = 0.0;
   double load_torque_nm = 0.0;           // applied by the load cylinders to the box, + counterclockwise
   double bearing_torque_nm = 0.0;
@@ -207,14 +210,18 @@ class RigPlant final : public Plant {
   [[nodiscard]] double bulk_modulus_pa(double p_pa) const noexcept;
   // True when pair I+IV is the active one at t (the directional valve's command).
   [[nodiscard]] bool pair_a_active(double t_s) const noexcept;
+  // The reversal and the end of the directional valve's transition.
+  [[nodiscard]] std::vector<double> breakpoints_s() const override;
   // Cap-side piston area in use.
   [[nodiscard]] double cap_area_m2() const noexcept { return cap_area_; }
 
   [[nodiscard]] const RigParams& params() const noexcept { return r_; }
   [[nodiscard]] const ReducedParams& table1() const noexcept { return p_; }
 
- private:
+ // The directional valve's spool at t: 0 left way (I+IV active), 1 right way.
   [[nodiscard]] double directional_position(double t_s) const noexcept;
+
+ private:
   [[nodiscard]] double direction_sign(double t_s) const noexcept;
 
   ReducedParams p_;
