@@ -272,7 +272,8 @@ TEST(Rig, EndStopsStopThePiston) {
   // Full supply pressure on two pistons against four stops of 1e9 N/m: a few millimetres.
   EXPECT_LT(x_stop, half + 5e-3);
   EXPECT_GT(x_stop, half);
-  EXPECT_LT(std::abs(v_stop), 1e-4) << "the piston must be at rest on its stop (1 % of its free speed)";
+  EXPECT_GT(std::abs(v_free), 1e-3) << "without stops the piston is still moving at the end";
+  EXPECT_LT(std::abs(v_stop), 0.01 * std::abs(v_free)) << "the piston must be at rest on its stop (1 % of its free speed)";
   std::printf("end stops: free %.4f m, stopped %.4f m at %.2e m/s\n", x_free, x_stop, v_stop);
 }
 

@@ -55,6 +55,8 @@ RigPlant::RigPlant(ReducedParams table1, RigParams rig, ReducedInitialState init
   k_relief_ = k.relief_rated_flow_m3_per_s / std::sqrt(k.relief_full_open_pressure_pa - p_.tank_pressure_pa);
   k_orifice_ = k.orifice_rated_flow_m3_per_s / std::sqrt(k.orifice_rated_pressure_drop_pa);
   k_drain_ = c.drain_rated_flow_m3_per_s / std::sqrt(c.drain_rated_pressure_drop_pa);
+  // Mid-stroke is each cylinder's length at φ = 0, whatever pins a scenario gives.
+  for (std::size_t i = 0; i < 4; ++i) mid_length_m_[i] = strut_length_m(r_.geometry.cylinders[i], 0.0);
 }
 
 double RigPlant::strut_length_m(const Strut& s, double phi) noexcept {
@@ -76,7 +78,7 @@ double RigPlant::strut_lever_m(const Strut& s, double phi) noexcept {
 
 double RigPlant::cylinder_displacement_m(std::size_t i, double phi) const noexcept {
   if (r_.geometry.ideal) return kSide[i] * p_.lever_arm_m * phi;  // eq. (1): x = Lφ
-  return strut_length_m(r_.geometry.cylinders[i], phi) - r_.geometry.mid_stroke_length_m;
+  return strut_length_m(r_.geometry.cylinders[i], phi) - mid_length_m_[i];
 }
 
 double RigPlant::bulk_modulus_pa(double p_pa) const noexcept {

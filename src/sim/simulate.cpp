@@ -93,13 +93,12 @@ class Cvode {
     copy_in(z);
     for (std::size_t i = 0; i < z.size(); ++i) N_VGetArrayPointer(abs_)[i] = s.abs_tol * scale[i];
     if (CVodeInit(mem_, &Cvode::rhs, 0.0, y_) != CV_SUCCESS) return "CVodeInit failed";
-    CVodeSetUserData(mem_, this);
-    CVodeSVtolerances(mem_, s.rel_tol, abs_);
-    CVodeSetLinearSolver(mem_, ls_, a_);
-    CVodeSetMaxStep(mem_, s.max_step_s);
-    CVodeSetInitStep(mem_, std::min(s.step_s, s.max_step_s));
-    CVodeSetMaxNumSteps(mem_, 1000000);
-    CVodeSetErrHandlerFn(mem_, &Cvode::on_error, this);
+    const bool set = CVodeSetUserData(mem_, this) == CV_SUCCESS && CVodeSVtolerances(mem_, s.rel_tol, abs_) == CV_SUCCESS &&
+                     CVodeSetLinearSolver(mem_, ls_, a_) == CVLS_SUCCESS && CVodeSetMaxStep(mem_, s.max_step_s) == CV_SUCCESS &&
+                     CVodeSetInitStep(mem_, std::min(s.step_s, s.max_step_s)) == CV_SUCCESS &&
+                     CVodeSetMaxNumSteps(mem_, 1000000) == CV_SUCCESS &&
+                     CVodeSetErrHandlerFn(mem_, &Cvode::on_error, this) == CV_SUCCESS;
+    if (!set) return "CVODE rejected its settings (tolerances, step limits or linear solver)";
     return {};
   }
 
@@ -109,7 +108,10 @@ class Cvode {
   bool advance(State& z, double& t, double t_end, StepFn&& step) {
     if (reinit_) {
       copy_in(z);
-      CVodeReInit(mem_, t, y_);
+      if (CVodeReInit(mem_, t, y_) != CV_SUCCESS) {
+        message_ = fmt::format("CVodeReInit failed at t = {:.6g} s", t);
+        return false;
+      }
       reinit_ = false;
     }
     CVodeSetStopTime(mem_, t_end);

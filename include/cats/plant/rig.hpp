@@ -231,6 +231,7 @@ class RigPlant final : public Plant {
   double load_lever_arm_m_;
   // Derived once.
   double cap_area_ = 0.0, rod_area_ = 0.0, leak_factor_ = 1.0;
+  std::array<double, 4> mid_length_m_{};  // ℓᵢ(0): the cylinders sit at mid-stroke when φ = 0
   double k_dir_ = 0.0, k_relief_ = 0.0, k_orifice_ = 0.0, k_drain_ = 0.0;
 };
 
