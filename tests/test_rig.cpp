@@ -166,9 +166,9 @@ TEST(Rig, InternalFlowsCancelInTheGlobalBalance) {
 
 TEST(Rig, ClockwiseWithMirroredLoadMirrorsCounterclockwise) {
   Scenario ccw = load_scenario(scenario_path("paper-rig.toml"));
-  // Two load cylinders are a couple but not mirror images of each other, and quantizing sensors
-  // turn rounding differences into whole steps: both are set ideal for an exact mirror.
-  ccw.rig.load_cylinders.ideal = true;
+  // Quantizing sensors turn rounding differences into whole steps: they are ideal here. The two
+  // load cylinders are a couple, not mirror images of each other, but their asymmetry is third
+  // order in φ (about 1e-14 at the φ < 3e-5 rad of this run), so they stay real.
   ccw.rig.sensors.ideal = true;
   Scenario cw = ccw;
   cw.rig.circuit.rotation = Rotation::clockwise;
