@@ -14,6 +14,7 @@
 #include "cats/io/results.hpp"
 #include "cats/sweep.hpp"
 #include "commands.hpp"
+#include "plots.hpp"
 #include "progress.hpp"
 
 namespace cats::cli {
@@ -39,12 +40,6 @@ std::optional<double> as_number(const std::string& v) {
   } catch (const std::exception&) {
   }
   return std::nullopt;
-}
-
-std::string gp_quote(const std::string& s) {
-  std::string out = "'";
-  for (char c : s) out += c == '\'' ? std::string("''") : std::string(1, c);
-  return out + "'";
 }
 
 // sweep_plot.dat and sweep.gp: the metric against the first swept key, one curve per controller
@@ -128,36 +123,35 @@ void write_plot(const std::filesystem::path& dir, const SweepSpec& spec, const s
   const bool logx = numeric && xmin > 0.0 && xmax >= 10.0 * xmin;
   const bool logy = ypos && !order.empty() && ymax >= 10.0 * ymin;
   std::string gp = "set datafile commentschars '#'\nset datafile missing 'nan'\nset grid\nset key below\n";
-  gp += fmt::format("set xlabel {}\nset ylabel {}\n", gp_quote(xaxis.key), gp_quote(o.metric));
-  gp += fmt::format("set title {}\n", gp_quote(fmt::format("{}: {}", spec.scenario.filename().string(), o.metric)));
+  gp += fmt::format("set xlabel {}\nset ylabel {}\n", gnuplot_quote(xaxis.key), gnuplot_quote(o.metric));
+  gp += fmt::format("set title {}\n", gnuplot_quote(fmt::format("{}: {}", spec.scenario.filename().string(), o.metric)));
   if (logx) gp += "set logscale x\n";
   if (logy) gp += "set logscale y\nset format y '%.0e'\n";
   if (!numeric) {
     gp += "set xtics (";
-    for (std::size_t i = 0; i < xaxis.values.size(); ++i) gp += fmt::format("{}{} {}", i ? ", " : "", gp_quote(xaxis.values[i]), i);
+    for (std::size_t i = 0; i < xaxis.values.size(); ++i) gp += fmt::format("{}{} {}", i ? ", " : "", gnuplot_quote(xaxis.values[i]), i);
     gp += ")\n";
   }
   std::string plot = "plot ";
   for (std::size_t i = 0; i < order.size(); ++i) {
     plot += fmt::format("{}'sweep_plot.dat' index {} using 1:2 with linespoints lw 2 title {}", i ? ", " : "", i,
-                        gp_quote(order[i]));
+                        gnuplot_quote(order[i]));
   }
   if (o.threshold) {
     plot += fmt::format("{}{} with lines dt 2 lc rgb 'black' title {}", order.empty() ? "" : ", ", *o.threshold,
-                        gp_quote(fmt::format("threshold {}", *o.threshold)));
+                        gnuplot_quote(fmt::format("threshold {}", *o.threshold)));
   }
   if (!any_finite) {
     plot = fmt::format("set label {} at graph 0.3, 0.5\nplot [0:1] NaN notitle",
-                       gp_quote(order.empty() ? "no complete run" : "no finite value of " + o.metric));
+                       gnuplot_quote(order.empty() ? "no complete run" : "no finite value of " + o.metric));
     gp += "unset logscale y\n";
   }
   gp += "set terminal pngcairo size 1000,650 noenhanced\nset output 'sweep.png'\n" + plot + "\n";
   gp += "set terminal svg size 1000,650 noenhanced\nset output 'sweep.svg'\n" + plot + "\nunset output\n";
   write_file_atomic(dir / "sweep.gp", gp);
-  const std::string cmd = fmt::format("cd {} && gnuplot sweep.gp 2>gnuplot.log", gp_quote(dir.string()));
-  if (std::system(cmd.c_str()) != 0) {
-    std::cerr << fmt::format("cats: warning: gnuplot failed (see {}); sweep.csv is complete\n",
-                             (dir / "gnuplot.log").string());
+  std::string why;
+  if (!run_gnuplot(dir, "sweep.gp", why)) {
+    std::cerr << fmt::format("cats: warning: plot not drawn: {}; sweep.csv is complete\n", why);
   }
 }
 

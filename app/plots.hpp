@@ -29,6 +29,13 @@ struct Figure {
 
 [[nodiscard]] bool gnuplot_available();
 
+// A string as a gnuplot string literal.
+[[nodiscard]] std::string gnuplot_quote(const std::string& s);
+
+// Runs `gnuplot script` inside dir. Returns false with a reason if gnuplot is missing or fails
+// (its messages then stay in dir/gnuplot.log).
+bool run_gnuplot(const std::filesystem::path& dir, const std::string& script, std::string& why);
+
 // Writes dir/figures.gp and runs gnuplot on it, producing dir/<name>.png and .svg for each
 // figure. Returns false with a reason (gnuplot missing or failing); the data stay either way.
 bool draw_figures(const std::filesystem::path& dir, const std::vector<Figure>& figures, std::string& why);
