@@ -121,17 +121,8 @@ std::filesystem::path scenario_dir() {
   return std::filesystem::path(CATS_SOURCE_DIR) / "scenarios";
 }
 
-// The paper scenario, read once; each iteration is one complete 10 s run with its metrics.
-void BM_PaperScenario(benchmark::State& state, const std::string& controller, cats::IntegratorMethod method) {
-  cats::Scenario scenario;
-  try {
-    scenario = cats::load_scenario(scenario_dir() / "paper.toml");
-  } catch (const std::exception& e) {
-    state.SkipWithError(e.what());
-    return;
-  }
-  scenario.sim.integrator.method = method;
-  if (method == cats::IntegratorMethod::rk4) scenario.sim.integrator.step_s = 1e-5;
+// Each iteration is one complete run of the scenario with its metrics.
+void time_runs(benchmark::State& state, const cats::Scenario& scenario, const std::string& controller) {
   std::size_t steps = 0;
   for (auto _ : state) {
     cats::RunOutput run = cats::run_scenario(scenario, controller);
@@ -144,6 +135,26 @@ void BM_PaperScenario(benchmark::State& state, const std::string& controller, ca
   }
   state.counters["steps"] = static_cast<double>(steps);
 }
+
+// A scenario file of scenarios/, read once; false (and the benchmark skipped) if it cannot be.
+bool load(benchmark::State& state, const char* file, cats::Scenario& scenario) {
+  try {
+    scenario = cats::load_scenario(scenario_dir() / file);
+    return true;
+  } catch (const std::exception& e) {
+    state.SkipWithError(e.what());
+    return false;
+  }
+}
+
+// The paper scenario, 10 s, with the given integrator.
+void BM_PaperScenario(benchmark::State& state, const std::string& controller, cats::IntegratorMethod method) {
+  cats::Scenario scenario;
+  if (!load(state, "paper.toml", scenario)) return;
+  scenario.sim.integrator.method = method;
+  if (method == cats::IntegratorMethod::rk4) scenario.sim.integrator.step_s = 1e-5;
+  time_runs(state, scenario, controller);
+}
 BENCHMARK_CAPTURE(BM_PaperScenario, pid_rk4, std::string("pid"), cats::IntegratorMethod::rk4)
     ->Unit(benchmark::kMillisecond);
 BENCHMARK_CAPTURE(BM_PaperScenario, pid_dopri5, std::string("pid"), cats::IntegratorMethod::dopri5)
@@ -155,13 +166,9 @@ BENCHMARK_CAPTURE(BM_PaperScenario, dobapc_dopri5, std::string("dobapc"), cats::
 
 // The virtual test rig (10 states) from scenarios/paper-rig.toml, at its initial state.
 void BM_RigDerivative(benchmark::State& state) {
-  std::unique_ptr<cats::Plant> plant;
-  try {
-    plant = cats::make_plant(cats::load_scenario(scenario_dir() / "paper-rig.toml"));
-  } catch (const std::exception& e) {
-    state.SkipWithError(e.what());
-    return;
-  }
+  cats::Scenario scenario;
+  if (!load(state, "paper-rig.toml", scenario)) return;
+  const std::unique_ptr<cats::Plant> plant = cats::make_plant(scenario);
   std::vector<double> x(plant->state_size()), dxdt(plant->state_size());
   plant->initial_state(x);
   double t = kTime_s;
@@ -179,23 +186,8 @@ BENCHMARK(BM_RigDerivative);
 // The paper's test on the rig, as shipped (CVODE BDF at 1e-7).
 void BM_PaperRigScenario(benchmark::State& state, const std::string& controller) {
   cats::Scenario scenario;
-  try {
-    scenario = cats::load_scenario(scenario_dir() / "paper-rig.toml");
-  } catch (const std::exception& e) {
-    state.SkipWithError(e.what());
-    return;
-  }
-  std::size_t steps = 0;
-  for (auto _ : state) {
-    cats::RunOutput run = cats::run_scenario(scenario, controller);
-    if (!run.result.complete) {
-      state.SkipWithError(run.result.error.c_str());
-      break;
-    }
-    steps = run.result.steps;
-    benchmark::DoNotOptimize(run);
-  }
-  state.counters["steps"] = static_cast<double>(steps);
+  if (!load(state, "paper-rig.toml", scenario)) return;
+  time_runs(state, scenario, controller);
 }
 BENCHMARK_CAPTURE(BM_PaperRigScenario, pid_cvode, std::string("pid"))->Unit(benchmark::kMillisecond);
 BENCHMARK_CAPTURE(BM_PaperRigScenario, dobapc_cvode, std::string("dobapc"))->Unit(benchmark::kMillisecond);
