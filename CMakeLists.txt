@@ -6,7 +6,17 @@ option(CATS_BUILD_TESTS "Build the GoogleTest suite" ON)
 option(CATS_BUILD_BENCHMARKS "Build the Google Benchmark targets" ON)
 option(CATS_BUILD_EXAMPLES "Build the numbered examples" ON)
 option(CATS_BUILD_APP "Build the cats command-line tool" ON)
-option(CATS_SANITIZE "Build with AddressSanitizer and UBSan" OFF)
+option(CATS_SANITIZE "Build with AddressSanitizer and UBSan (any UB report aborts)" OFF)
+option(CATS_WERROR "Treat warnings as errors on cats' own targets" OFF)
+option(CATS_BUILD_FUZZ "Build the libFuzzer target for the scenario loader (clang, CATS_SANITIZE)" OFF)
+if(CATS_BUILD_FUZZ)
+  if(NOT CMAKE_CXX_COMPILER_ID MATCHES "Clang")
+    message(FATAL_ERROR "CATS_BUILD_FUZZ needs clang (libFuzzer), not ${CMAKE_CXX_COMPILER_ID}")
+  endif()
+  if(NOT CATS_SANITIZE)
+    message(FATAL_ERROR "CATS_BUILD_FUZZ needs CATS_SANITIZE=ON: the fuzzer runs under ASan and UBSan")
+  endif()
+endif()
 
 if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
   set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
@@ -26,9 +36,13 @@ find_package(SUNDIALS 6 REQUIRED CONFIG)  # Debian libsundials-dev: CVODE for st
 function(cats_warnings target)
   target_compile_options(${target} PRIVATE -Wall -Wextra -Wpedantic -Wshadow -Wconversion
                          -Wno-sign-conversion)
+  if(CATS_WERROR)
+    target_compile_options(${target} PRIVATE -Werror)
+  endif()
   if(CATS_SANITIZE)
-    target_compile_options(${target} PRIVATE -fsanitize=address,undefined -fno-omit-frame-pointer)
-    target_link_options(${target} PRIVATE -fsanitize=address,undefined)
+    target_compile_options(${target} PRIVATE -fsanitize=address,undefined -fno-sanitize-recover=all
+                           -fno-omit-frame-pointer)
+    target_link_options(${target} PRIVATE -fsanitize=address,undefined -fno-sanitize-recover=all)
   endif()
 endfunction()
 
@@ -41,11 +55,27 @@ target_include_directories(cats PUBLIC
   $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
 target_link_libraries(cats
   PUBLIC Eigen3::Eigen Boost::headers
-  PRIVATE tomlplusplus::tomlplusplus fmt::fmt nlohmann_json::nlohmann_json Threads::Threads
+  PRIVATE fmt::fmt nlohmann_json::nlohmann_json Threads::Threads
           SUNDIALS::cvode_shared SUNDIALS::nvecserial_shared SUNDIALS::sunlinsoldense_shared
           SUNDIALS::sunmatrixdense_shared)
+if(CATS_SANITIZE)
+  # Debian's toml++ is a shared library built without sanitizers: compile the parser into cats
+  # (its header-only mode) so that ASan, UBSan and the fuzzer's coverage see it too.
+  get_target_property(CATS_TOML_INCLUDE tomlplusplus::tomlplusplus INTERFACE_INCLUDE_DIRECTORIES)
+  target_include_directories(cats SYSTEM PRIVATE ${CATS_TOML_INCLUDE})
+  target_compile_definitions(cats PRIVATE TOML_HEADER_ONLY=1)
+else()
+  target_link_libraries(cats PRIVATE tomlplusplus::tomlplusplus)
+endif()
 set_target_properties(cats PROPERTIES POSITION_INDEPENDENT_CODE ON)
 cats_warnings(cats)
+if(CATS_BUILD_FUZZ)
+  # Coverage feedback for libFuzzer from the loader only (with toml++ compiled in), not from the
+  # simulation's hot loops, which the tests in this build run too.
+  file(GLOB CATS_LOADER_SOURCES CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/src/scenario/*.cpp)
+  set_source_files_properties(${CATS_LOADER_SOURCES} ${PROJECT_SOURCE_DIR}/src/signal.cpp
+                              PROPERTIES COMPILE_OPTIONS -fsanitize=fuzzer-no-link)
+endif()
 
 if(CATS_BUILD_APP)
   find_package(CLI11 REQUIRED)
@@ -66,6 +96,9 @@ if(CATS_BUILD_BENCHMARKS)
 endif()
 if(CATS_BUILD_EXAMPLES)
   add_subdirectory(examples)
+endif()
+if(CATS_BUILD_FUZZ)
+  add_subdirectory(tests/fuzz)
 endif()
 
 install(TARGETS cats EXPORT catsTargets

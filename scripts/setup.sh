@@ -1,13 +1,17 @@
 #!/usr/bin/env bash
-# Installs the Debian 12 packages cats needs (as root, or through sudo) and builds it (Release).
-# Usage: bash scripts/setup.sh [BUILD_DIR]
+# Installs the Debian 12 packages cats needs (as root, or through sudo) and builds it (Release, gcc:
+# library, command, tests, examples and benchmarks).
+# Usage: bash scripts/setup.sh [BUILD_DIR | --packages-only]
+# clang and libclang-rt-14-dev (libFuzzer, ASan and UBSan runtimes) are for the sanitizer and fuzz
+# job of scripts/test.sh.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 BUILD_DIR="${1:-build}"
 
 PACKAGES=(build-essential cmake pkg-config
           libeigen3-dev libboost-dev libtomlplusplus-dev libcli11-dev libfmt-dev nlohmann-json3-dev
-          libgtest-dev libgmock-dev libbenchmark-dev gnuplot-nox libsundials-dev)
+          libgtest-dev libgmock-dev libbenchmark-dev gnuplot-nox libsundials-dev
+          clang libclang-rt-14-dev)
 
 missing=()
 for p in "${PACKAGES[@]}"; do
@@ -21,5 +25,6 @@ if ((${#missing[@]})); then
   DEBIAN_FRONTEND=noninteractive $SUDO apt-get install -y -qq "${missing[@]}"
 fi
 
+if [ "$BUILD_DIR" = "--packages-only" ]; then exit 0; fi
 cmake -S . -B "$BUILD_DIR" -DCMAKE_BUILD_TYPE=Release
 cmake --build "$BUILD_DIR" -j"$(nproc)"

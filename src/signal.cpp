@@ -13,6 +13,9 @@ template <class... Ts>
 struct Overloaded : Ts... {
   using Ts::operator()...;
 };
+// C++20 deduces this for aggregates, but clang only from version 17.
+template <class... Ts>
+Overloaded(Ts...) -> Overloaded<Ts...>;
 
 SignalValue eval_paper(double t) noexcept {
   constexpr double pi = std::numbers::pi;
