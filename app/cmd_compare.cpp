@@ -147,6 +147,7 @@ std::vector<Figure> paper_figures(const std::filesystem::path& dir, const std::v
 
 void cmd_compare(const Options& o) {
   const Scenario sc = load_scenario(o.scenario, o.overrides);
+  print_warnings(sc);
   const std::vector<std::string> controllers = controller_list(o.controllers);
   for (const std::string& c : controllers) (void)make_controller(sc, c);  // reject unknown names first
   const std::filesystem::path dir = o.out.empty() ? std::filesystem::path("results") / sc.name : std::filesystem::path(o.out);

@@ -17,6 +17,7 @@ struct Options : ScenarioOptions {
 
 void cmd_linearize(const Options& o) {
   Scenario sc = load_scenario(o.scenario, o.overrides);
+  print_warnings(sc);
   if (!(o.at_s >= 0.0 && o.at_s <= sc.sim.duration_s)) {
     throw ScenarioError(fmt::format("--at: expected a time within the scenario's [0, duration_s = {}] s, got {}",
                                     sc.sim.duration_s, o.at_s));

@@ -17,6 +17,7 @@ struct Options : ScenarioOptions {
 
 void cmd_run(const Options& o) {
   const Scenario sc = load_scenario(o.scenario, o.overrides);
+  print_warnings(sc);
   const std::string controller = o.controller.empty() ? sc.controller : o.controller;
   (void)make_controller(sc, controller);  // reject an unknown name before anything is written
   const std::filesystem::path dir = o.out.empty() ? default_out(sc, controller) : std::filesystem::path(o.out);

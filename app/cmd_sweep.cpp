@@ -178,6 +178,7 @@ void cmd_sweep(const Options& o) {
     }
   }
   const Scenario base = load_scenario(spec.scenario);
+  print_warnings(base);
   const std::filesystem::path dir = o.out.empty() ? default_out(base, "sweep") : std::filesystem::path(o.out);
 
   std::vector<SweepRow> rows;

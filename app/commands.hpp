@@ -53,5 +53,7 @@ void prepare_out_dir(const std::filesystem::path& dir);
 
 // results/<scenario name>/<leaf>
 [[nodiscard]] std::filesystem::path default_out(const Scenario& sc, const std::string& leaf);
+// Prints the scenario's plausibility warnings to stderr, one "cats: warning: ..." line each.
+void print_warnings(const Scenario& sc);
 
 }  // namespace cats::cli

@@ -92,7 +92,16 @@ RunOutput run_and_write(const Scenario& sc, const std::string& controller, const
 }
 
 std::filesystem::path default_out(const Scenario& sc, const std::string& leaf) {
+  // load_scenario rejects such names; a Scenario built in code is checked here, so that the
+  // default folder never leaves results/.
+  if (const std::string why = scenario_name_problem(sc.name); !why.empty()) {
+    throw ScenarioError(fmt::format("scenario name '{}' cannot name a folder below results/ ({}): use --out", sc.name, why));
+  }
   return std::filesystem::path("results") / sc.name / leaf;
+}
+
+void print_warnings(const Scenario& sc) {
+  for (const std::string& w : sc.warnings) std::cerr << "cats: warning: " << w << '\n';
 }
 
 }  // namespace cats::cli

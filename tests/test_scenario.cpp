@@ -195,7 +195,7 @@ TEST_F(ScenarioRejects, NonPhysicalPlant) {
   EXPECT_THAT(reject("[plant]\n\npiston_area_m2 = -0.283\n"),
               AllOf(HasSubstr("bad.toml:3:"), HasSubstr("plant.piston_area_m2"), HasSubstr("> 0"), HasSubstr("-0.283")));
   EXPECT_THAT(reject("[plant]\ninitial_volume_m3 = 0.0\n"),
-              AllOf(HasSubstr("bad.toml:2:"), HasSubstr("plant.initial_volume_m3"), HasSubstr("> 0")));
+              AllOf(HasSubstr("bad.toml:2:"), HasSubstr("plant.initial_volume_m3"), HasSubstr("> 0"), HasSubstr("got 0")));
   EXPECT_THAT(reject("[plant]\ninertia_kg_m2 = 0\n"),
               AllOf(HasSubstr("bad.toml:2:"), HasSubstr("plant.inertia_kg_m2"), HasSubstr("> 0")));
   EXPECT_THAT(reject("[plant]\ninertia_kg_m2 = -1e6\n"), HasSubstr("plant.inertia_kg_m2"));
@@ -276,7 +276,7 @@ TEST_F(ScenarioRejects, UnreadableCsv) {
 TEST_F(ScenarioRejects, MissingCsvNamesTheScenarioKeyThatReferredToIt) {
   EXPECT_THAT(reject("[load]\ntype = \"csv\"\n\nfile = \"nowhere.csv\"\nvalue_column = \"force_n\"\n"),
               AllOf(HasSubstr("bad.toml:4:"), HasSubstr("load.file"), HasSubstr("nowhere.csv"),
-                    HasSubstr("cannot open CSV file")));
+                    HasSubstr("no such CSV file")));
 }
 
 TEST(ScenarioCsv, RelativeCsvPathIsResolvedFromTheScenarioFolder) {

@@ -45,6 +45,7 @@ std::string metrics_json(const Scenario& scenario, const RunOutput& run) {
   j["integrator"] = method == IntegratorMethod::rk4 ? "rk4" : method == IntegratorMethod::cvode ? "cvode" : "dopri5";
   j["complete"] = run.result.complete;
   if (!run.result.complete) j["error"] = run.result.error;
+  j["warnings"] = scenario.warnings;  // plausibility warnings of the scenario (may be empty)
   j["end_time_s"] = run.result.end_time_s;
   j["duration_s"] = scenario.sim.duration_s;
   for (const auto& [name, value] : run.metrics) j[name] = value;

@@ -1,7 +1,6 @@
 #include "cats/scenario/scenario.hpp"
 
 #include <cmath>
-#include <fstream>
 #include <limits>
 #include <set>
 #include <sstream>
@@ -10,6 +9,7 @@
 #include <fmt/ranges.h>
 #include <toml++/toml.h>
 
+#include "input.hpp"
 #include "rig_params.hpp"
 #include "section.hpp"
 
@@ -21,6 +21,24 @@ using detail::section;
 using detail::parse_reduced;
 using detail::parse_signal;
 
+constexpr const char* kFolderNameRule = "1 to 100 bytes, no '/', '\\' or control characters, not starting with '.'";
+
+// Makes a file stem a valid name: the default name must load wherever the file does.
+std::string safe_folder_name(std::string stem) {
+  const bool utf8 = detail::valid_utf8(stem);
+  for (char& c : stem) {
+    const auto u = static_cast<unsigned char>(c);
+    if (c == '/' || c == '\\' || u < 0x20 || u == 0x7F || (u >= 0x80 && !utf8)) c = '_';
+  }
+  if (stem.empty() || stem.front() == '.') stem.insert(stem.begin(), '_');
+  while (stem.size() > 100) {
+    stem.pop_back();
+    while (!stem.empty() && (static_cast<unsigned char>(stem.back()) & 0xC0) == 0x80) stem.pop_back();
+    if (!stem.empty() && static_cast<unsigned char>(stem.back()) >= 0xC0) stem.pop_back();
+  }
+  return stem;
+}
+
 void apply_override(toml::table& root, const std::string& text) {
   const auto eq = text.find('=');
   if (eq == std::string::npos || eq == 0) {
@@ -28,16 +46,30 @@ void apply_override(toml::table& root, const std::string& text) {
   }
   const std::string path = text.substr(0, eq);
   const std::string value = text.substr(eq + 1);
+  // One --set is one value: a line break would let it add keys and sections of its own.
+  if (value.find_first_of("\r\n") != std::string::npos) {
+    throw ScenarioError(fmt::format("--set {}: expected a single value on one line, got a line break in it", path));
+  }
+  if (!detail::valid_utf8(value)) throw ScenarioError(fmt::format("--set {}: the value is not valid UTF-8", path));
+  const std::string where = fmt::format("--set {}", path);
   toml::table parsed;
-  try {
-    parsed = toml::parse("v = " + value);
-  } catch (const toml::parse_error&) {
-    // A bare word is taken as a string, so that --set control.mode=sampled works.
+  bool is_toml = false;
+  // toml++ only sees text the guard passes (a bare N·m would reach its undefined behaviour).
+  if (detail::toml_text_problem(value, where).empty()) {
     try {
-      parsed = toml::parse("v = \"" + value + "\"");
-    } catch (const toml::parse_error& e) {
-      throw ScenarioError(fmt::format("--set {}: cannot read value '{}': {}", path, value, e.description()));
+      parsed = toml::parse("v = " + value, where);
+      is_toml = true;
+    } catch (const toml::parse_error&) {
     }
+  }
+  if (!is_toml) {
+    // A bare word is taken as a string, so that --set control.mode=sampled works. It is stored
+    // as it is, never parsed again.
+    parsed = toml::table{};
+    parsed.insert_or_assign("v", value);
+  }
+  if (parsed.size() != 1) {
+    throw ScenarioError(fmt::format("--set {}: expected a single value, got '{}', which is more than one", path, value));
   }
   toml::table* target = &root;
   std::string_view rest = path;
@@ -64,27 +96,32 @@ Signal parse_signal(Section& sec, const std::string& unit, const std::string& de
   if (unit == "n") kinds.insert(kinds.begin(), "paper");
   const std::string type = sec.choice("type", default_type, kinds);
   auto key = [&unit](const char* stem) { return fmt::format("{}_{}", stem, unit); };
+  // Values: |F| <= 1e12 N (2e5 times eq. 28's peak), |x| <= 100 m; slopes reach that in 1 ms;
+  // times within 1e9 s; frequencies up to 10 kHz (100 times the servo valve's bandwidth).
+  const Range value = unit == "n" ? Range::symmetric(1e12) : Range::symmetric(100.0);
+  const Range slope = unit == "n" ? Range::symmetric(1e15) : Range::symmetric(1e5);
+  constexpr Range time = Range::non_negative(1e9);
   if (type == "paper") return Signal::paper_load();
-  if (type == "constant") return Signal::constant(sec.number(key("value"), 0.0));
+  if (type == "constant") return Signal::constant(sec.number(key("value"), 0.0, value));
   if (type == "step") {
-    return Signal(Signal::Step{sec.number(key("initial"), 0.0), sec.number(key("final"), 0.0),
-                               sec.number("time_s", 0.0, Range::non_negative)});
+    return Signal(Signal::Step{sec.number(key("initial"), 0.0, value), sec.number(key("final"), 0.0, value),
+                               sec.number("time_s", 0.0, time)});
   }
   if (type == "ramp") {
-    const double start = sec.number("start_s", 0.0, Range::non_negative);
-    const double end = sec.number("end_s", std::numeric_limits<double>::max(), Range::non_negative);
+    const double start = sec.number("start_s", 0.0, time);
+    const double end = sec.number("end_s", std::numeric_limits<double>::max(), time);
     if (end < start) sec.fail("end_s", fmt::format("expected end_s >= start_s = {}, got {}", start, end));
-    return Signal(Signal::Ramp{sec.number(key("initial"), 0.0),
-                               sec.number(fmt::format("slope_{}_per_s", unit), 0.0), start, end});
+    return Signal(Signal::Ramp{sec.number(key("initial"), 0.0, value),
+                               sec.number(fmt::format("slope_{}_per_s", unit), 0.0, slope), start, end});
   }
   if (type == "sine") {
-    return Signal(Signal::Sine{sec.number(key("offset"), 0.0), sec.number(key("amplitude"), 0.0),
-                               sec.number("frequency_hz", 1.0, Range::non_negative),
-                               sec.number("phase_rad", 0.0)});
+    return Signal(Signal::Sine{sec.number(key("offset"), 0.0, value), sec.number(key("amplitude"), 0.0, value),
+                               sec.number("frequency_hz", 1.0, Range::non_negative(1e4)),
+                               sec.number("phase_rad", 0.0, Range::symmetric(1e3))});
   }
   if (type == "table") {
-    std::vector<double> t = sec.numbers("time_s", Range::non_negative);
-    std::vector<double> v = sec.numbers(key("value"));
+    std::vector<double> t = sec.numbers("time_s", time);
+    std::vector<double> v = sec.numbers(key("value"), value);
     if (t.size() != v.size()) {
       sec.fail(key("value"), fmt::format("expected as many values as time_s entries ({}), got {}", t.size(), v.size()));
     }
@@ -108,68 +145,109 @@ Signal parse_signal(Section& sec, const std::string& unit, const std::string& de
   }
 }
 
-ReducedParams parse_reduced(Section& sec, ReducedParams p) {
-  p.inertia_kg_m2 = sec.number("inertia_kg_m2", p.inertia_kg_m2, Range::positive);
-  p.piston_area_m2 = sec.number("piston_area_m2", p.piston_area_m2, Range::positive);
-  p.initial_volume_m3 = sec.number("initial_volume_m3", p.initial_volume_m3, Range::positive);
-  p.lever_arm_m = sec.number("lever_arm_m", p.lever_arm_m, Range::positive);
-  p.supply_pressure_pa = sec.number("supply_pressure_pa", p.supply_pressure_pa, Range::positive);
-  p.tank_pressure_pa = sec.number("tank_pressure_pa", p.tank_pressure_pa, Range::non_negative);
-  p.passive_pressure_pa = sec.number("passive_pressure_pa", p.passive_pressure_pa, Range::non_negative);
+ReducedParams parse_reduced(Section& sec, ReducedParams p, std::vector<std::string>& warnings) {
+  // Ranges: wide but physical (docs/scenario.md gives the reason for each bound).
+  p.inertia_kg_m2 = sec.number("inertia_kg_m2", p.inertia_kg_m2, Range::positive(1e20));
+  p.piston_area_m2 = sec.number("piston_area_m2", p.piston_area_m2, Range::positive(100.0));
+  p.initial_volume_m3 = sec.number("initial_volume_m3", p.initial_volume_m3, Range::positive(1e3));
+  p.lever_arm_m = sec.number("lever_arm_m", p.lever_arm_m, Range::positive(100.0));
+  p.supply_pressure_pa = sec.number("supply_pressure_pa", p.supply_pressure_pa, Range::closed(kOneBar_pa, kMaxPressure_pa));
+  p.tank_pressure_pa = sec.number("tank_pressure_pa", p.tank_pressure_pa, Range::non_negative(kMaxPressure_pa));
+  p.passive_pressure_pa = sec.number("passive_pressure_pa", p.passive_pressure_pa, Range::non_negative(kMaxPressure_pa));
   p.valve_gain_m3_per_s_v_sqrt_pa =
-      sec.number("valve_gain_m3_per_s_v_sqrt_pa", p.valve_gain_m3_per_s_v_sqrt_pa, Range::positive);
-  p.bulk_modulus_pa = sec.number("bulk_modulus_pa", p.bulk_modulus_pa, Range::positive);
-  p.leakage_m3_per_s_pa = sec.number("leakage_m3_per_s_pa", p.leakage_m3_per_s_pa, Range::non_negative);
-  p.damping_n_m_s = sec.number("damping_n_m_s", p.damping_n_m_s, Range::non_negative);
+      sec.number("valve_gain_m3_per_s_v_sqrt_pa", p.valve_gain_m3_per_s_v_sqrt_pa, Range::positive(1e-3));
+  p.bulk_modulus_pa = sec.number("bulk_modulus_pa", p.bulk_modulus_pa, Range::closed(1e6, 1e11));
+  p.leakage_m3_per_s_pa = sec.number("leakage_m3_per_s_pa", p.leakage_m3_per_s_pa, Range::non_negative(1e-6));
+  p.damping_n_m_s = sec.number("damping_n_m_s", p.damping_n_m_s, Range::non_negative(1e12));
+  // Relations between keys, each in range by now. Blame a key the file sets over one it defaults.
   if (!(p.supply_pressure_pa > p.tank_pressure_pa)) {
-    sec.fail("supply_pressure_pa", fmt::format("expected supply pressure > tank pressure ({} Pa), got {} Pa",
-                                               p.tank_pressure_pa, p.supply_pressure_pa));
+    sec.fail(sec.has("supply_pressure_pa") || !sec.has("tank_pressure_pa") ? "supply_pressure_pa" : "tank_pressure_pa",
+             fmt::format("expected supply pressure > tank pressure ({} Pa), got {} Pa", p.tank_pressure_pa,
+                         p.supply_pressure_pa));
   }
   if (p.passive_pressure_pa < p.tank_pressure_pa || p.passive_pressure_pa > p.supply_pressure_pa) {
-    sec.fail("passive_pressure_pa", fmt::format("expected a pressure within [{}, {}] Pa, got {} Pa",
-                                                p.tank_pressure_pa, p.supply_pressure_pa, p.passive_pressure_pa));
+    if (sec.has("passive_pressure_pa")) {
+      sec.fail("passive_pressure_pa", fmt::format("expected a pressure within [Pt, Ps] = [{}, {}] Pa, got {} Pa",
+                                                  p.tank_pressure_pa, p.supply_pressure_pa, p.passive_pressure_pa));
+    }
+    const bool above = p.passive_pressure_pa > p.supply_pressure_pa;
+    sec.fail(above ? "supply_pressure_pa" : "tank_pressure_pa",
+             fmt::format("expected {} passive_pressure_pa = {} Pa (its default), got {} Pa", above ? "at least" : "at most",
+                         p.passive_pressure_pa, above ? p.supply_pressure_pa : p.tank_pressure_pa));
+  }
+  // Plausibility: a pressure (other than the tank's) below 1 bar is most likely bar given as Pa.
+  // (Ps below 1 bar is out of its range.)
+  if (sec.has("passive_pressure_pa") && p.passive_pressure_pa < kOneBar_pa) {
+    warnings.push_back(sec.note("passive_pressure_pa", below_one_bar(p.passive_pressure_pa)));
   }
   return p;
+}
+
+std::string below_one_bar(double v_pa) {
+  return fmt::format("{} Pa is below 1 bar (1e5 Pa): a value in bar given in Pa?", v_pa);
 }
 
 }  // namespace detail
 
 Signal load_csv_signal(const std::filesystem::path& file, const std::string& time_column,
                        const std::string& value_column) {
-  std::ifstream in(file);
   const std::string name = file.string();
-  if (!in) throw ScenarioError(fmt::format("{}: cannot open CSV file", name));
-  auto split = [](const std::string& line) {
+  std::string text = detail::read_input_file(file, "CSV", detail::kMaxCsvBytes);
+  if (text.rfind("\xEF\xBB\xBF", 0) == 0) text.erase(0, 3);  // a UTF-8 byte order mark (spreadsheets write one)
+  // Cells are trimmed and may be quoted ("t_s"); cats reads commas only.
+  auto split = [](std::string_view line) {
     std::vector<std::string> cells;
-    std::stringstream ss(line);
-    std::string cell;
-    while (std::getline(ss, cell, ',')) {
+    std::size_t start = 0;
+    while (true) {
+      const std::size_t comma = line.find(',', start);
+      std::string_view cell = line.substr(start, comma == std::string_view::npos ? std::string_view::npos : comma - start);
       const auto b = cell.find_first_not_of(" \t\r");
       const auto e = cell.find_last_not_of(" \t\r");
-      cells.push_back(b == std::string::npos ? std::string() : cell.substr(b, e - b + 1));
+      cell = b == std::string_view::npos ? std::string_view() : cell.substr(b, e - b + 1);
+      if (cell.size() >= 2 && cell.front() == '"' && cell.back() == '"') cell = cell.substr(1, cell.size() - 2);
+      cells.emplace_back(cell);
+      if (comma == std::string_view::npos) break;
+      start = comma + 1;
     }
     return cells;
   };
-  std::string line;
-  if (!std::getline(in, line)) throw ScenarioError(fmt::format("{}:1: empty CSV file (expected a header row)", name));
+  auto delimiter_hint = [](std::string_view line) -> std::string {
+    if (line.find(',') != std::string_view::npos) return "";
+    if (line.find(';') != std::string_view::npos) return " (the line has ';' but no ',': cats reads comma-separated values)";
+    if (line.find('\t') != std::string_view::npos) return " (the line has tabs but no ',': cats reads comma-separated values)";
+    return "";
+  };
+  std::string_view rest = text;
+  std::size_t line_no = 0;
+  auto next_line = [&](std::string_view& line) {
+    if (rest.empty()) return false;
+    const std::size_t nl = rest.find('\n');
+    line = rest.substr(0, nl);
+    rest.remove_prefix(nl == std::string_view::npos ? rest.size() : nl + 1);
+    ++line_no;
+    return true;
+  };
+  std::string_view line;
+  if (!next_line(line)) throw ScenarioError(fmt::format("{}:1: empty CSV file (expected a header row)", name));
   const std::vector<std::string> header = split(line);
   auto find = [&](const std::string& col) {
     const auto it = std::find(header.begin(), header.end(), col);
     if (it == header.end()) {
-      throw ScenarioError(fmt::format("{}:1: no column '{}' in header (columns: {})", name, col, fmt::join(header, ", ")));
+      throw ScenarioError(fmt::format("{}:1: no column '{}' in header (columns: {}){}", name, col, fmt::join(header, ", "),
+                                      delimiter_hint(line)));
     }
     return static_cast<std::size_t>(it - header.begin());
   };
   const std::size_t tc = find(time_column);
   const std::size_t vc = find(value_column);
   std::vector<double> t, v;
-  std::size_t line_no = 1;
-  while (std::getline(in, line)) {
-    ++line_no;
-    if (line.find_first_not_of(" \t\r") == std::string::npos) continue;
+  while (next_line(line)) {
+    if (line.find_first_not_of(" \t\r") == std::string_view::npos) continue;
     const std::vector<std::string> cells = split(line);
     auto cell = [&](std::size_t c, const std::string& col) {
-      if (c >= cells.size()) throw ScenarioError(fmt::format("{}:{}: missing column '{}'", name, line_no, col));
+      if (c >= cells.size()) {
+        throw ScenarioError(fmt::format("{}:{}: missing column '{}'{}", name, line_no, col, delimiter_hint(line)));
+      }
       std::size_t used = 0;
       double x = std::numeric_limits<double>::quiet_NaN();
       try {
@@ -178,12 +256,17 @@ Signal load_csv_signal(const std::filesystem::path& file, const std::string& tim
         used = 0;
       }
       if (used != cells[c].size() || cells[c].empty() || !std::isfinite(x)) {
-        throw ScenarioError(fmt::format("{}:{}: column '{}': expected a finite number, got '{}'", name, line_no, col, cells[c]));
+        throw ScenarioError(fmt::format("{}:{}: column '{}': expected a finite number, got '{}'{}", name, line_no, col,
+                                        cells[c], delimiter_hint(line)));
       }
       return x;
     };
     const double ti = cell(tc, time_column);
     const double vi = cell(vc, value_column);
+    if (!(ti >= 0.0 && ti <= 1e9)) {  // as for time_s of a table
+      throw ScenarioError(fmt::format("{}:{}: column '{}': expected a time >= 0 and <= 1e+09 s, got {}", name, line_no,
+                                      time_column, ti));
+    }
     if (!t.empty() && !(ti > t.back())) {
       throw ScenarioError(fmt::format("{}:{}: column '{}': expected strictly increasing times, got {} after {}", name,
                                       line_no, time_column, ti, t.back()));
@@ -197,10 +280,11 @@ Signal load_csv_signal(const std::filesystem::path& file, const std::string& tim
 
 Scenario load_scenario(const std::filesystem::path& file, const std::vector<std::string>& overrides) {
   const std::string fname = file.string();
-  if (!std::filesystem::is_regular_file(file)) throw ScenarioError(fmt::format("{}: no such scenario file", fname));
+  const std::string text = detail::read_input_file(file, "scenario", detail::kMaxScenarioBytes);
+  detail::check_toml_text(text, fname);
   toml::table root;
   try {
-    root = toml::parse_file(fname);
+    root = toml::parse(text, fname);
   } catch (const toml::parse_error& e) {
     throw ScenarioError(fmt::format("{}:{}: TOML syntax error: {}", fname, e.source().begin.line, e.description()));
   }
@@ -220,10 +304,17 @@ Scenario load_scenario(const std::filesystem::path& file, const std::vector<std:
   const std::filesystem::path base = file.parent_path();
 
   Section meta = section(root, "scenario", fname);
-  sc.name = meta.string("name", file.stem().string());
+  if (meta.has("name")) {
+    sc.name = meta.string("name", "");
+    if (const std::string why = scenario_name_problem(sc.name); !why.empty()) {
+      meta.expected("name", fmt::format("a folder name for results/<name>/ ({}: {})", kFolderNameRule, why));
+    }
+  } else {
+    sc.name = safe_folder_name(file.stem().string());
+  }
   sc.description = meta.string("description", "");
-  sc.sim.duration_s = meta.number("duration_s", 10.0, Range::positive);
-  sc.sim.output_period_s = meta.number("output_period_s", 1e-3, Range::positive);
+  sc.sim.duration_s = meta.number("duration_s", 10.0, Range::positive(1e6));
+  sc.sim.output_period_s = meta.number("output_period_s", 1e-3, Range::positive(1e3));
   // Bounds on the work a scenario asks for, so that a typo (1e-300) is an error, not a hang.
   constexpr double kMaxOutputRows = 1e7;
   if (sc.sim.duration_s / sc.sim.output_period_s > kMaxOutputRows) {
@@ -236,13 +327,13 @@ Scenario load_scenario(const std::filesystem::path& file, const std::vector<std:
 
   Section plant = section(root, "plant", fname);
   sc.plant_model = plant.choice("model", "reduced", plant_names());
-  sc.reduced = parse_reduced(plant, ReducedParams{});
+  sc.reduced = parse_reduced(plant, ReducedParams{}, sc.warnings);
   plant.finish();
 
   Section init = section(root, "initial", fname);
-  sc.initial.x_m = init.number("x_m", 0.0);
-  sc.initial.v_mps = init.number("v_mps", 0.0);
-  sc.initial.p1_pa = init.number("p1_pa", sc.reduced.passive_pressure_pa, Range::non_negative);
+  sc.initial.x_m = init.number("x_m", 0.0, Range::symmetric(10.0));
+  sc.initial.v_mps = init.number("v_mps", 0.0, Range::symmetric(100.0));
+  sc.initial.p1_pa = init.number("p1_pa", sc.reduced.passive_pressure_pa, Range::non_negative(detail::kMaxPressure_pa));
   if (sc.initial.p1_pa < sc.reduced.tank_pressure_pa || sc.initial.p1_pa > sc.reduced.supply_pressure_pa) {
     init.fail("p1_pa", fmt::format("expected a pressure within [Pt, Ps] = [{}, {}] Pa, got {} Pa",
                                    sc.reduced.tank_pressure_pa, sc.reduced.supply_pressure_pa, sc.initial.p1_pa));
@@ -251,10 +342,13 @@ Scenario load_scenario(const std::filesystem::path& file, const std::vector<std:
     init.fail("x_m", fmt::format("expected V0 + A·x > 0, i.e. x > {} m, got {} m",
                                  -sc.reduced.initial_volume_m3 / sc.reduced.piston_area_m2, sc.initial.x_m));
   }
+  if (init.has("p1_pa") && sc.initial.p1_pa < detail::kOneBar_pa) {
+    sc.warnings.push_back(init.note("p1_pa", detail::below_one_bar(sc.initial.p1_pa)));
+  }
   init.finish();
 
   Section load = section(root, "load", fname);
-  sc.load_lever_arm_m = load.number("lever_arm_m", 5.0, Range::positive);
+  sc.load_lever_arm_m = load.number("lever_arm_m", 5.0, Range::positive(100.0));
   sc.load_force_n = parse_signal(load, "n", "paper", base);
   load.finish();
 
@@ -266,38 +360,46 @@ Scenario load_scenario(const std::filesystem::path& file, const std::vector<std:
   sc.controller = control.choice("controller", "pid", controller_names());
   const std::string mode = control.choice("mode", "continuous", {"continuous", "sampled"});
   sc.sim.mode = mode == "sampled" ? ControlMode::sampled : ControlMode::continuous;
-  sc.sim.sample_period_s = control.number("sample_period_s", 1e-3, Range::positive);
+  sc.sim.sample_period_s = control.number("sample_period_s", 1e-3, Range::positive(10.0));
   constexpr double kMaxSamples = 1e8;
   if (sc.sim.mode == ControlMode::sampled && sc.sim.duration_s / sc.sim.sample_period_s > kMaxSamples) {
     control.fail("sample_period_s", fmt::format("expected at most {:g} samples (duration_s / sample_period_s), got {:.3g}",
                                                 kMaxSamples, sc.sim.duration_s / sc.sim.sample_period_s));
   }
-  sc.sim.command_limit_v = control.number("command_limit_v", 10.0, Range::positive);
+  sc.sim.command_limit_v = control.number("command_limit_v", 10.0, Range::positive(1e3));
   // Sampling effects of the actuator side (docs/sampling.md); off by default.
-  sc.sim.sampling.delay_samples = control.number("delay_samples", 0.0, Range::non_negative);
-  if (sc.sim.sampling.delay_samples > 1000.0) {
-    control.fail("delay_samples", fmt::format("expected at most 1000 samples, got {}", sc.sim.sampling.delay_samples));
-  }
+  sc.sim.sampling.delay_samples = control.number("delay_samples", 0.0, Range::non_negative(1000.0));
   sc.sim.sampling.dac_bits = static_cast<int>(control.integer("dac_bits", 0, 0, 32));
   const bool sampled = sc.sim.mode == ControlMode::sampled;
   control.finish();
 
   Section sens = section(root, "sensors", fname);
   SensorSettings& ss = sc.sim.sampling.sensors;
-  ss.displacement_resolution_m = sens.number("displacement_resolution_m", 0.0, Range::non_negative);
-  ss.displacement_noise_m = sens.number("displacement_noise_m", 0.0, Range::non_negative);
-  ss.velocity_noise_mps = sens.number("velocity_noise_mps", 0.0, Range::non_negative);
+  ss.displacement_resolution_m = sens.number("displacement_resolution_m", 0.0, Range::non_negative(1.0));
+  ss.displacement_noise_m = sens.number("displacement_noise_m", 0.0, Range::non_negative(1.0));
+  ss.velocity_noise_mps = sens.number("velocity_noise_mps", 0.0, Range::non_negative(100.0));
   ss.pressure_adc_bits = static_cast<int>(sens.integer("pressure_adc_bits", 0, 0, 32));
-  ss.pressure_range_min_pa = sens.number("pressure_range_min_pa", ss.pressure_range_min_pa);
-  ss.pressure_range_max_pa = sens.number("pressure_range_max_pa", ss.pressure_range_max_pa);
+  const Range pressure = Range::symmetric(detail::kMaxPressure_pa);
+  ss.pressure_range_min_pa = sens.number("pressure_range_min_pa", ss.pressure_range_min_pa, pressure);
+  ss.pressure_range_max_pa = sens.number("pressure_range_max_pa", ss.pressure_range_max_pa, pressure);
   if (!(ss.pressure_range_max_pa > ss.pressure_range_min_pa)) {
     sens.fail("pressure_range_max_pa", fmt::format("expected more than pressure_range_min_pa = {} Pa, got {} Pa",
                                                    ss.pressure_range_min_pa, ss.pressure_range_max_pa));
   }
-  ss.pressure_noise_pa = sens.number("pressure_noise_pa", 0.0, Range::non_negative);
+  if (ss.pressure_adc_bits > 0 && (ss.pressure_range_min_pa > sc.reduced.tank_pressure_pa ||
+                                   ss.pressure_range_max_pa < sc.reduced.supply_pressure_pa)) {
+    // The transducers saturate inside the working range: y3 is wrong while max |e| may look fine.
+    sc.warnings.push_back(sens.note(ss.pressure_range_max_pa < sc.reduced.supply_pressure_pa ? "pressure_range_max_pa"
+                                                                                             : "pressure_range_min_pa",
+                                    fmt::format("the pressure sensor range [{}, {}] Pa does not cover [Pt, Ps] = "
+                                                "[{}, {}] Pa: the measured pressures saturate",
+                                                ss.pressure_range_min_pa, ss.pressure_range_max_pa,
+                                                sc.reduced.tank_pressure_pa, sc.reduced.supply_pressure_pa)));
+  }
+  ss.pressure_noise_pa = sens.number("pressure_noise_pa", 0.0, Range::non_negative(1e8));
   const std::string vsrc = sens.choice("velocity_source", "measured", {"measured", "differentiated"});
   ss.velocity_source = vsrc == "differentiated" ? VelocitySource::differentiated : VelocitySource::measured;
-  ss.velocity_filter_time_constant_s = sens.number("velocity_filter_time_constant_s", 0.0, Range::non_negative);
+  ss.velocity_filter_time_constant_s = sens.number("velocity_filter_time_constant_s", 0.0, Range::non_negative(100.0));
   if (ss.velocity_source == VelocitySource::measured && ss.velocity_filter_time_constant_s > 0.0) {
     sens.fail("velocity_filter_time_constant_s", "has no effect unless velocity_source = \"differentiated\"");
   }
@@ -314,9 +416,10 @@ Scenario load_scenario(const std::filesystem::path& file, const std::vector<std:
   sens.finish();
 
   Section pid = section(root, "pid", fname);
-  sc.pid.kp_v_per_m = pid.number("kp_v_per_m", sc.pid.kp_v_per_m, Range::non_negative);
-  sc.pid.ki_v_per_m_s = pid.number("ki_v_per_m_s", sc.pid.ki_v_per_m_s, Range::non_negative);
-  sc.pid.kd_v_s_per_m = pid.number("kd_v_s_per_m", sc.pid.kd_v_s_per_m, Range::non_negative);
+  // 10 V per nm, per nm·s and per µm/s: far beyond any gain a 1 µm sensor can use.
+  sc.pid.kp_v_per_m = pid.number("kp_v_per_m", sc.pid.kp_v_per_m, Range::non_negative(1e10));
+  sc.pid.ki_v_per_m_s = pid.number("ki_v_per_m_s", sc.pid.ki_v_per_m_s, Range::non_negative(1e10));
+  sc.pid.kd_v_s_per_m = pid.number("kd_v_s_per_m", sc.pid.kd_v_s_per_m, Range::non_negative(1e7));
   sc.pid.anti_windup = pid.boolean("anti_windup", false);
   const std::string pdisc = pid.choice("discretisation", "euler", {"euler", "backward_euler", "tustin"});
   sc.pid.discretisation = pdisc == "tustin"           ? PidDiscretisation::tustin
@@ -325,7 +428,7 @@ Scenario load_scenario(const std::filesystem::path& file, const std::vector<std:
   const std::string dsrc = pid.choice("derivative_source", "measured", {"measured", "filtered_difference"});
   sc.pid.derivative_source = dsrc == "filtered_difference" ? DerivativeSource::filtered_difference : DerivativeSource::measured;
   sc.pid.derivative_filter_time_constant_s = pid.number("derivative_filter_time_constant_s",
-                                                        sc.pid.derivative_filter_time_constant_s, Range::non_negative);
+                                                        sc.pid.derivative_filter_time_constant_s, Range::non_negative(100.0));
   if (sc.pid.derivative_source == DerivativeSource::filtered_difference && !sampled &&
       !(sc.pid.derivative_filter_time_constant_s > 0.0)) {
     pid.fail("derivative_filter_time_constant_s", "expected > 0 in continuous mode (0 is a pure difference, sampled mode only)");
@@ -336,30 +439,36 @@ Scenario load_scenario(const std::filesystem::path& file, const std::vector<std:
 
   Section dob = section(root, "dobapc", fname);
   DobapcParams& d = sc.dobapc;
-  for (auto [key, field] : {std::pair{"beta1", &d.beta1}, {"beta2", &d.beta2}, {"beta3", &d.beta3},
-                            {"beta4", &d.beta4}, {"eta1", &d.eta1}, {"eta2", &d.eta2}, {"alpha", &d.alpha},
-                            {"lambda", &d.lambda}}) {
-    *field = dob.number(key, *field, Range::positive);
+  // Adaptation gains (Table 2: 1e-3 to 1.25e12) up to 1e20; observer and surface rates (1/s) and
+  // the η gains up to 1e7, far above what a 1 ms loop or a 100 Hz valve can follow.
+  for (auto [key, field] : {std::pair{"beta1", &d.beta1}, {"beta2", &d.beta2}, {"beta3", &d.beta3}, {"beta4", &d.beta4}}) {
+    *field = dob.number(key, *field, Range::positive(1e20));
   }
-  d.t_hat0_nm = dob.number("t_hat0_nm", d.t_hat0_nm);
-  d.b_hat0_n_m_s = dob.number("b_hat0_n_m_s", d.b_hat0_n_m_s);
-  d.t_min_nm = dob.optional_number("t_min_nm");
-  d.t_max_nm = dob.optional_number("t_max_nm");
-  d.b_min_n_m_s = dob.optional_number("b_min_n_m_s");
-  d.b_max_n_m_s = dob.optional_number("b_max_n_m_s");
+  for (auto [key, field] : {std::pair{"eta1", &d.eta1}, {"eta2", &d.eta2}, {"alpha", &d.alpha}, {"lambda", &d.lambda}}) {
+    *field = dob.number(key, *field, Range::positive(1e7));
+  }
+  // Torques within 1e12 N·m and B within 1e15 N·m·s (eq. 28's peak torque is 5e6 N·m).
+  constexpr Range torque = Range::symmetric(1e12), damping = Range::symmetric(1e15);
+  d.t_hat0_nm = dob.number("t_hat0_nm", d.t_hat0_nm, torque);
+  d.b_hat0_n_m_s = dob.number("b_hat0_n_m_s", d.b_hat0_n_m_s, damping);
+  d.t_min_nm = dob.optional_number("t_min_nm", torque);
+  d.t_max_nm = dob.optional_number("t_max_nm", torque);
+  d.b_min_n_m_s = dob.optional_number("b_min_n_m_s", damping);
+  d.b_max_n_m_s = dob.optional_number("b_max_n_m_s", damping);
   d.acceleration = dob.choice("acceleration_source", "observer", {"observer", "none"}) == "none"
                        ? AccelerationSource::none
                        : AccelerationSource::observer;
   const std::string ddisc = dob.choice("discretisation", "euler", {"euler", "zoh"});
   d.discretisation = ddisc == "zoh" ? DobapcDiscretisation::zoh : DobapcDiscretisation::euler;
   d.sample_period_s = sampled ? sc.sim.sample_period_s : 0.0;
-  d.min_valve_pressure_drop_pa = dob.number("min_valve_pressure_drop_pa", d.min_valve_pressure_drop_pa, Range::positive);
+  d.min_valve_pressure_drop_pa =
+      dob.number("min_valve_pressure_drop_pa", d.min_valve_pressure_drop_pa, Range::positive(detail::kMaxPressure_pa));
   // The controller's nominal model: the plant's parameters unless [dobapc.model] says otherwise.
   dob.mark("model");
   const toml::node* model_node = dob.raw("model");
   if (model_node && !model_node->is_table()) dob.expected("model", "a table of plant parameters");
   Section model(model_node ? model_node->as_table() : nullptr, "dobapc.model", fname);
-  d.model = parse_reduced(model, sc.reduced);
+  d.model = parse_reduced(model, sc.reduced, sc.warnings);
   model.finish();
   const double bound = default_torque_bound_nm(d.model);
   {
@@ -382,10 +491,11 @@ Scenario load_scenario(const std::filesystem::path& file, const std::vector<std:
   IntegratorSettings& is = sc.sim.integrator;
   const std::string method = integ.choice("method", "dopri5", {"rk4", "dopri5", "cvode"});
   is.method = method == "rk4" ? IntegratorMethod::rk4 : method == "cvode" ? IntegratorMethod::cvode : IntegratorMethod::dopri5;
-  is.step_s = integ.number("step_s", is.step_s, Range::positive);
-  is.rel_tol = integ.number("rel_tol", is.rel_tol, Range::positive);
-  is.abs_tol = integ.number("abs_tol", is.abs_tol, Range::positive);
-  is.max_step_s = integ.number("max_step_s", is.max_step_s, Range::positive);
+  // Tolerances: relative errors, between 1e-15 (a few ulp) and 0.1 (10 %).
+  is.step_s = integ.number("step_s", is.step_s, Range::positive(1.0));
+  is.rel_tol = integ.number("rel_tol", is.rel_tol, Range::closed(1e-15, 0.1));
+  is.abs_tol = integ.number("abs_tol", is.abs_tol, Range::closed(1e-15, 0.1));
+  is.max_step_s = integ.number("max_step_s", is.max_step_s, Range::positive(10.0));
   constexpr double kMaxSteps = 1e9;
   if (is.method == IntegratorMethod::rk4 && sc.sim.duration_s / is.step_s > kMaxSteps) {
     integ.fail("step_s", fmt::format("expected at least duration_s / {:g} = {:.3g} s (at most {:g} steps), got {:.3g} s",
@@ -399,6 +509,18 @@ Scenario load_scenario(const std::filesystem::path& file, const std::vector<std:
 
   sc.rig = detail::parse_rig(root, fname, sc.reduced, sc.load_lever_arm_m);
   return sc;
+}
+
+std::string scenario_name_problem(std::string_view name) {
+  if (name.empty()) return "it is empty";
+  if (name.size() > 100) return fmt::format("it is {} bytes long", name.size());
+  if (name.front() == '.') return "it starts with '.'";
+  for (const char c : name) {
+    const auto u = static_cast<unsigned char>(c);
+    if (c == '/' || c == '\\') return fmt::format("it contains '{}'", c);
+    if (u < 0x20 || u == 0x7F) return fmt::format("it contains the control character 0x{:02X}", u);
+  }
+  return {};
 }
 
 std::vector<std::string> controller_names() { return {"pid", "dobapc"}; }

@@ -2,6 +2,7 @@
 // Internal: typed, validating access to one [section] of a scenario file.
 #include <algorithm>
 #include <cmath>
+#include <cstdint>
 #include <limits>
 #include <optional>
 #include <set>
@@ -17,7 +18,37 @@
 
 namespace cats::detail {
 
-enum class Range { finite, positive, non_negative };
+// The interval a key's value must lie in: [lo, hi], or (lo, hi] when lo_open. Every number a
+// scenario gives has one, wide but physical (docs/scenario.md says why for each), so that a typo
+// such as 1e300 is an input error and not a run that "completes" on nonsense.
+struct Range {
+  double lo;
+  double hi;
+  bool lo_open = false;
+
+  // (0, hi]
+  static constexpr Range positive(double hi) { return {0.0, hi, true}; }
+  // [0, hi]
+  static constexpr Range non_negative(double hi) { return {0.0, hi, false}; }
+  // [lo, hi]
+  static constexpr Range closed(double lo, double hi) { return {lo, hi, false}; }
+  // [-bound, bound]
+  static constexpr Range symmetric(double bound) { return {-bound, bound, false}; }
+
+  [[nodiscard]] bool contains(double v) const {
+    return std::isfinite(v) && (lo_open ? v > lo : v >= lo) && v <= hi;
+  }
+  [[nodiscard]] std::string text() const {
+    return fmt::format("a finite number {} {:g} and <= {:g}", lo_open ? ">" : ">=", lo, hi);
+  }
+};
+
+// The number a node holds. An integer is converted even where it has no exact double (above
+// 2^53), so that an out-of-range integer is reported as itself rather than as "nan".
+inline double node_number(const toml::node& n) {
+  if (n.is_integer()) return static_cast<double>(n.value<std::int64_t>().value_or(0));
+  return n.value<double>().value_or(std::numeric_limits<double>::quiet_NaN());
+}
 
 inline std::string describe_node(const toml::node& n) {
   std::ostringstream os;
@@ -31,6 +62,12 @@ inline std::string describe_node(const toml::node& n) {
     n.visit([&os](auto&& v) { os << v; });
   }
   return os.str();
+}
+
+// A number node as the user wrote it: an integer exactly, a float in its shortest form.
+inline std::string number_text(const toml::node& n) {
+  if (n.is_integer()) return fmt::format("{}", n.value<std::int64_t>().value_or(0));
+  return fmt::format("{}", node_number(n));
 }
 
 // "file:line" for a node read from the file; "file (--set)" for one an override put there
@@ -56,21 +93,27 @@ class Section {
     throw ScenarioError(fmt::format("{}: {}.{}: {}", where(n), name_, key, message));
   }
 
+  // "file:line: section.key: message", for a warning about a value that loads.
+  [[nodiscard]] std::string note(std::string_view key, const std::string& message) const {
+    const toml::node* n = table_ ? table_->get(key) : nullptr;
+    return fmt::format("{}: {}.{}: {}", where(n), name_, key, message);
+  }
+
   [[noreturn]] void expected(std::string_view key, const std::string& what) const {
     const toml::node* n = table_->get(key);
     fail(key, fmt::format("expected {}, got {}", what, describe_node(*n)));
   }
 
-  double number(std::string_view key, double def, Range range = Range::finite) {
+  double number(std::string_view key, double def, Range range) {
     const toml::node* n = take(key);
     if (!n) return def;
-    if (!n->is_number()) expected(key, fmt::format("a number ({})", range_text(range)));
-    const double v = n->value<double>().value_or(std::numeric_limits<double>::quiet_NaN());
-    check_range(key, v, range);
+    if (!n->is_number()) expected(key, fmt::format("a number ({})", range.text()));
+    const double v = node_number(*n);
+    if (!range.contains(v)) fail(key, fmt::format("expected {}, got {}", range.text(), number_text(*n)));
     return v;
   }
 
-  std::optional<double> optional_number(std::string_view key, Range range = Range::finite) {
+  std::optional<double> optional_number(std::string_view key, Range range) {
     if (!has(key)) {
       take(key);
       return std::nullopt;
@@ -84,9 +127,15 @@ class Section {
     if (!n) return def;
     const std::string what = fmt::format("an integer in [{}, {}]", lo, hi);
     if (!n->is_number()) expected(key, what);
-    const double v = n->value<double>().value_or(std::numeric_limits<double>::quiet_NaN());
-    if (!(v >= static_cast<double>(lo) && v <= static_cast<double>(hi)) || v != std::floor(v)) expected(key, what);
-    if (n->is_integer()) return n->value<long long>().value_or(def);
+    if (n->is_integer()) {  // compared as an integer: above 2^53 a double would round into range
+      const std::int64_t i = n->value<std::int64_t>().value_or(0);
+      if (i < lo || i > hi) fail(key, fmt::format("expected {}, got {} (integer out of range)", what, i));
+      return i;
+    }
+    const double v = node_number(*n);
+    if (!(v >= static_cast<double>(lo) && v <= static_cast<double>(hi)) || v != std::floor(v)) {
+      fail(key, fmt::format("expected {}, got {}", what, number_text(*n)));
+    }
     return static_cast<long long>(v);
   }
 
@@ -112,7 +161,7 @@ class Section {
     return v;
   }
 
-  std::vector<double> numbers(std::string_view key, Range range = Range::finite) {
+  std::vector<double> numbers(std::string_view key, Range range) {
     const toml::node* n = take(key);
     if (!n) fail(key, "missing (an array of numbers is required)");
     const toml::array* arr = n->as_array();
@@ -120,20 +169,16 @@ class Section {
     std::vector<double> out;
     for (const toml::node& item : *arr) {
       if (!item.is_number()) expected(key, "an array of numbers");
-      out.push_back(item.value<double>().value_or(0.0));
-      check_range(key, out.back(), range);
+      out.push_back(node_number(item));
+      if (!range.contains(out.back())) {
+        fail(key, fmt::format("expected {}, got {} (entry {})", range.text(), number_text(item), out.size() - 1));
+      }
     }
     return out;
   }
 
   [[nodiscard]] const toml::node* raw(std::string_view key) const { return table_ ? table_->get(key) : nullptr; }
   void mark(std::string_view key) { used_.emplace(key); }
-
-  void check_range(std::string_view key, double v, Range range) const {
-    const bool ok = std::isfinite(v) && (range == Range::finite || (range == Range::positive && v > 0.0) ||
-                                         (range == Range::non_negative && v >= 0.0));
-    if (!ok) fail(key, fmt::format("expected {}, got {}", range_text(range), v));
-  }
 
   // Rejects every key not read. Call after all getters.
   void finish() const {
@@ -150,15 +195,6 @@ class Section {
   [[nodiscard]] const std::string& name() const { return name_; }
 
  private:
-  static std::string range_text(Range r) {
-    switch (r) {
-      case Range::positive: return "a finite number > 0";
-      case Range::non_negative: return "a finite number >= 0";
-      case Range::finite: break;
-    }
-    return "a finite number";
-  }
-
   const toml::node* take(std::string_view key) {
     used_.emplace(key);
     return table_ ? table_->get(key) : nullptr;
@@ -181,7 +217,15 @@ inline Section section(const toml::table& root, std::string_view name, const std
 // A load or reference signal from its section. unit is the suffix its value keys carry ("n", "m").
 Signal parse_signal(Section& sec, const std::string& unit, const std::string& default_type,
                     const std::filesystem::path& base_dir);
-// Table 1 parameters read over defaults p, validated (positive J, A, V0, L, βe, kq·kv; Ps > Pt; ...).
-ReducedParams parse_reduced(Section& sec, ReducedParams p);
+// Pressure bounds: 1 bar, under which a pressure is probably bar given as Pa (a warning; for Ps an
+// error), and 10 kbar, above any hydraulic component (700 bar is the top of industrial ranges).
+inline constexpr double kOneBar_pa = 1e5;
+inline constexpr double kMaxPressure_pa = 1e9;
+// The warning text for a pressure below 1 bar.
+std::string below_one_bar(double v_pa);
+
+// Table 1 parameters read over defaults p, each within its range, then related (Pt < Ps,
+// P2 in [Pt, Ps]). Plausibility warnings ("file:line: key: ...") are appended to warnings.
+ReducedParams parse_reduced(Section& sec, ReducedParams p, std::vector<std::string>& warnings);
 
 }  // namespace cats::detail

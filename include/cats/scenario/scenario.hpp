@@ -7,6 +7,7 @@
 #include <stdexcept>
 #include <cstdint>
 #include <string>
+#include <string_view>
 #include <vector>
 
 #include "cats/control/controller.hpp"
@@ -48,6 +49,9 @@ struct Scenario {
   PidParams pid;
   DobapcParams dobapc;
   RigParams rig;  // [rig]: used when plant_model == "rig" (docs/rig.md)
+  // Values that load but look wrong (a pressure below 1 bar, a sensor range short of [Pt, Ps]),
+  // each "file:line: section.key: ...": the CLI prints them and metrics.json keeps them.
+  std::vector<std::string> warnings;
 };
 
 // Reads and validates a scenario. overrides are "section.key=value" (value in TOML syntax,
@@ -60,6 +64,11 @@ struct Scenario {
 // ScenarioError naming file, line and column.
 [[nodiscard]] Signal load_csv_signal(const std::filesystem::path& file, const std::string& time_column,
                                      const std::string& value_column);
+
+// Why name cannot be a scenario name, or "" if it can. A name is one folder below results/
+// (cats writes results/<name>/ by default): 1 to 100 bytes, no '/', '\\' or control characters,
+// not starting with '.' (so never "." or ".."). The name taken from a file's stem is made valid.
+[[nodiscard]] std::string scenario_name_problem(std::string_view name);
 
 // Registries: the names a scenario or --controller may use.
 [[nodiscard]] std::vector<std::string> controller_names();

@@ -1,0 +1,216 @@
+#include "input.hpp"
+
+#include <cerrno>
+#include <cstring>
+
+#include <fcntl.h>
+#include <sys/stat.h>
+#include <unistd.h>
+
+#include <fmt/format.h>
+
+#include "cats/scenario/scenario.hpp"
+
+namespace cats::detail {
+namespace {
+
+class Fd {
+ public:
+  explicit Fd(int fd) : fd_(fd) {}
+  Fd(const Fd&) = delete;
+  Fd& operator=(const Fd&) = delete;
+  ~Fd() {
+    if (fd_ >= 0) ::close(fd_);
+  }
+  [[nodiscard]] int get() const { return fd_; }
+
+ private:
+  int fd_;
+};
+
+std::string open_error(int err) {
+  switch (err) {
+    case ELOOP: return "cannot be opened: too many levels of symbolic links (a symlink loop?)";
+    case ENOTDIR: return "cannot be opened: a component of the path is not a folder";
+    case EACCES: return "cannot be opened: permission denied";
+    default: return fmt::format("cannot be opened: {}", std::strerror(err));
+  }
+}
+
+const char* kind(mode_t mode) {
+  if (S_ISCHR(mode)) return "a character device";
+  if (S_ISBLK(mode)) return "a block device";
+  if (S_ISFIFO(mode)) return "a FIFO";
+  if (S_ISSOCK(mode)) return "a socket";
+  return "not a file";
+}
+
+std::string size_text(std::uintmax_t bytes) {
+  return bytes % (1u << 20) == 0 ? fmt::format("{} MiB", bytes >> 20) : fmt::format("{} bytes", bytes);
+}
+
+// Bytes a UTF-8 sequence starting with lead takes (0: not a lead byte), and the range its second
+// byte must lie in (excluding overlong forms, surrogates and code points above U+10FFFF).
+int utf8_length(unsigned char lead, unsigned char& lo, unsigned char& hi) {
+  lo = 0x80;
+  hi = 0xBF;
+  if (lead >= 0xC2 && lead <= 0xDF) return 2;
+  if (lead >= 0xE0 && lead <= 0xEF) {
+    if (lead == 0xE0) lo = 0xA0;
+    if (lead == 0xED) hi = 0x9F;
+    return 3;
+  }
+  if (lead >= 0xF0 && lead <= 0xF4) {
+    if (lead == 0xF0) lo = 0x90;
+    if (lead == 0xF4) hi = 0x8F;
+    return 4;
+  }
+  return 0;
+}
+
+}  // namespace
+
+bool valid_utf8(std::string_view text) {
+  for (std::size_t i = 0; i < text.size(); ++i) {
+    const auto c = static_cast<unsigned char>(text[i]);
+    if (c < 0x80) continue;
+    unsigned char lo = 0, hi = 0;
+    const int len = utf8_length(c, lo, hi);
+    if (len == 0 || i + static_cast<std::size_t>(len) > text.size()) return false;
+    for (int k = 1; k < len; ++k) {
+      const auto b = static_cast<unsigned char>(text[i + static_cast<std::size_t>(k)]);
+      if (!(k == 1 ? b >= lo && b <= hi : b >= 0x80 && b <= 0xBF)) return false;
+    }
+    i += static_cast<std::size_t>(len) - 1;
+  }
+  return true;
+}
+
+std::string read_input_file(const std::filesystem::path& file, std::string_view what, std::uintmax_t max_bytes) {
+  const std::string name = file.string();
+  auto fail = [&](const std::string& why) -> ScenarioError {
+    return ScenarioError(fmt::format("{}: {} file {}", name, what, why));
+  };
+  const Fd fd(::open(file.c_str(), O_RDONLY | O_NONBLOCK | O_CLOEXEC | O_NOCTTY));
+  if (fd.get() < 0 && errno == ENOENT) {
+    std::error_code ec;
+    const std::filesystem::path tried = std::filesystem::absolute(file, ec);
+    throw ScenarioError(ec || tried == file ? fmt::format("{}: no such {} file", name, what)
+                                            : fmt::format("{}: no such {} file (tried {})", name, what, tried.string()));
+  }
+  if (fd.get() < 0) throw fail(open_error(errno));
+  struct stat st {};
+  if (::fstat(fd.get(), &st) != 0) throw fail(fmt::format("cannot be read: {}", std::strerror(errno)));
+  if (S_ISDIR(st.st_mode)) throw fail("is a directory");
+  if (!S_ISREG(st.st_mode)) throw fail(fmt::format("is not a regular file (it is {})", kind(st.st_mode)));
+  const auto too_big = [&](std::uintmax_t got) {
+    return fail(fmt::format("is too large: {} bytes, more than the limit of {}", got, size_text(max_bytes)));
+  };
+  if (static_cast<std::uintmax_t>(st.st_size) > max_bytes) throw too_big(static_cast<std::uintmax_t>(st.st_size));
+  std::string text;
+  text.resize(static_cast<std::size_t>(st.st_size));
+  std::size_t used = 0;
+  while (true) {
+    if (used == text.size()) {
+      if (text.size() > max_bytes) throw too_big(text.size());  // it grew while we read it
+      text.resize(std::min<std::uintmax_t>(max_bytes + 1, text.size() + 4096));
+    }
+    const ssize_t n = ::read(fd.get(), text.data() + used, text.size() - used);
+    if (n < 0 && errno == EINTR) continue;
+    if (n < 0) throw fail(fmt::format("cannot be read: {}", std::strerror(errno)));
+    if (n == 0) break;
+    used += static_cast<std::size_t>(n);
+  }
+  if (used > max_bytes) throw too_big(used);
+  text.resize(used);
+  return text;
+}
+
+void check_toml_text(std::string_view text, const std::string& file) {
+  if (std::string why = toml_text_problem(text, file); !why.empty()) throw ScenarioError(why);
+}
+
+std::string toml_text_problem(std::string_view text, const std::string& file) {
+  enum class State { bare, comment, basic, literal, multiline_basic, multiline_literal };
+  State state = State::bare;
+  std::size_t line = 1, line_start = 0;
+  auto problem = [&](std::size_t at, const std::string& why) {
+    return fmt::format("{}:{}:{}: {}", file, line, at - line_start + 1, why);
+  };
+  auto run_of = [&](std::size_t at, char c) {
+    std::size_t k = 0;
+    while (at + k < text.size() && text[at + k] == c) ++k;
+    return k;
+  };
+  for (std::size_t i = 0; i < text.size(); ++i) {
+    const auto c = static_cast<unsigned char>(text[i]);
+    if (c >= 0x80) {
+      if (state == State::bare) {
+        return problem(i, fmt::format("non-ASCII byte 0x{:02X} outside a string or comment (TOML allows them only "
+                                      "inside quoted strings and comments)", c));
+      }
+      unsigned char lo = 0, hi = 0;
+      const int len = utf8_length(c, lo, hi);
+      bool ok = len > 0 && i + static_cast<std::size_t>(len) <= text.size();
+      for (int k = 1; ok && k < len; ++k) {
+        const auto b = static_cast<unsigned char>(text[i + static_cast<std::size_t>(k)]);
+        ok = k == 1 ? b >= lo && b <= hi : b >= 0x80 && b <= 0xBF;
+      }
+      if (!ok) return problem(i, fmt::format("invalid UTF-8 (byte 0x{:02X})", c));
+      i += static_cast<std::size_t>(len) - 1;
+      continue;
+    }
+    if (c == '\n') {
+      ++line;
+      line_start = i + 1;
+      if (state == State::comment || state == State::basic || state == State::literal) state = State::bare;
+      continue;
+    }
+    switch (state) {
+      case State::bare:
+        if (c == '#') {
+          state = State::comment;
+        } else if (c == '"' || c == '\'') {
+          const std::size_t k = run_of(i, static_cast<char>(c));
+          if (k >= 3) {
+            state = c == '"' ? State::multiline_basic : State::multiline_literal;
+            i += 2;
+          } else if (k == 2) {
+            i += 1;  // an empty string
+          } else {
+            state = c == '"' ? State::basic : State::literal;
+          }
+        }
+        break;
+      case State::comment: break;
+      case State::basic:
+      case State::multiline_basic:
+        if (c == '\\') {
+          // An escape: the next byte is not a delimiter (a line ending continues the line).
+          if (i + 1 < text.size() && text[i + 1] != '\n' && static_cast<unsigned char>(text[i + 1]) < 0x80) ++i;
+        } else if (c == '"') {
+          if (state == State::basic) {
+            state = State::bare;
+          } else if (const std::size_t k = run_of(i, '"'); k >= 3) {
+            i += std::min<std::size_t>(k, 5) - 1;  // up to two quotes belong to the content
+            state = State::bare;
+          }
+        }
+        break;
+      case State::literal:
+      case State::multiline_literal:
+        if (c == '\'') {
+          if (state == State::literal) {
+            state = State::bare;
+          } else if (const std::size_t k = run_of(i, '\''); k >= 3) {
+            i += std::min<std::size_t>(k, 5) - 1;
+            state = State::bare;
+          }
+        }
+        break;
+    }
+  }
+  return {};
+}
+
+}  // namespace cats::detail
