@@ -263,6 +263,20 @@ TEST_F(Input, PressuresBelowOneBarWarn) {
   EXPECT_TRUE(load_scenario(dir_.write("ok.toml", "[plant]\npassive_pressure_pa = 5e5\n")).warnings.empty());
 }
 
+// The same check where the other pressures of a scenario are: the controller's model and the
+// rig's relief valve (the tank pressure, 0 in Table 1, is a gauge value and is not checked).
+TEST_F(Input, ModelAndReliefPressuresBelowOneBarWarn) {
+  const Scenario sc = load_scenario(dir_.write(
+      "w.toml", "[plant]\nmodel = \"rig\"\n[dobapc.model]\npassive_pressure_pa = 5\n"
+                "[rig.circuit]\nrelief_cracking_pressure_pa = 4.8\nrelief_full_open_pressure_pa = 5.5\n"));
+  ASSERT_EQ(sc.warnings.size(), 3u);
+  EXPECT_THAT(sc.warnings[0], AllOf(HasSubstr("w.toml:4:"), HasSubstr("dobapc.model.passive_pressure_pa"), HasSubstr("below 1 bar")));
+  EXPECT_THAT(sc.warnings[1], AllOf(HasSubstr("w.toml:6:"), HasSubstr("rig.circuit.relief_cracking_pressure_pa"),
+                                    HasSubstr("4.8 Pa is below 1 bar")));
+  EXPECT_THAT(sc.warnings[2], AllOf(HasSubstr("w.toml:7:"), HasSubstr("rig.circuit.relief_full_open_pressure_pa")));
+  EXPECT_TRUE(load_scenario(dir_.write("plain.toml", "[plant]\ntank_pressure_pa = 0\n")).warnings.empty());
+}
+
 TEST_F(Input, SensorRangeThatDoesNotCoverTheWorkingRangeWarns) {
   const auto plc = std::filesystem::path(CATS_SOURCE_DIR) / "scenarios" / "paper-plc.toml";
   const Scenario sc = load_scenario(plc, {"sensors.pressure_range_max_pa=400"});

@@ -49,7 +49,8 @@ void read_struts(Section& sec, std::array<Strut, N>& s) {
 
 }  // namespace
 
-RigParams parse_rig(const toml::table& root, const std::string& file, const ReducedParams& t1, double load_lever_arm_m) {
+RigParams parse_rig(const toml::table& root, const std::string& file, const ReducedParams& t1, double load_lever_arm_m,
+                    std::vector<std::string>& warnings) {
   RigParams r = default_rig_params(t1, load_lever_arm_m);
   Section rig = section(root, "rig", file);
   if (rig.boolean("all_ideal", false)) make_ideal(r);
@@ -134,6 +135,11 @@ RigParams parse_rig(const toml::table& root, const std::string& file, const Redu
     }
     if (!(c.relief_full_open_pressure_pa > t1.tank_pressure_pa)) {
       s.fail("relief_full_open_pressure_pa", fmt::format("expected more than the tank pressure {} Pa", t1.tank_pressure_pa));
+    }
+    for (const char* key : {"relief_cracking_pressure_pa", "relief_full_open_pressure_pa"}) {
+      const double v = std::string_view(key) == "relief_cracking_pressure_pa" ? c.relief_cracking_pressure_pa
+                                                                              : c.relief_full_open_pressure_pa;
+      if (s.has(key) && v < kOneBar_pa) warnings.push_back(s.note(key, below_one_bar(v)));
     }
     c.relief_rated_flow_m3_per_s = s.number("relief_rated_flow_m3_per_s", c.relief_rated_flow_m3_per_s, kFlow);
     c.orifice_rated_flow_m3_per_s = s.number("orifice_rated_flow_m3_per_s", c.orifice_rated_flow_m3_per_s, Range::non_negative(10.0));

@@ -507,7 +507,7 @@ Scenario load_scenario(const std::filesystem::path& file, const std::vector<std:
   }
   integ.finish();
 
-  sc.rig = detail::parse_rig(root, fname, sc.reduced, sc.load_lever_arm_m);
+  sc.rig = detail::parse_rig(root, fname, sc.reduced, sc.load_lever_arm_m, sc.warnings);
   return sc;
 }
 
