@@ -213,10 +213,12 @@ TEST_P(EveryIntegrator, IdenticalRunsAreBitIdentical) {
 
 TEST_P(EveryIntegrator, ClosedValveLeakageMatchesTheExponential) {
   // Analytic solution: piston held by a huge inertia, valve shut, P1 = P1(0)·exp(−Ct·βe·t/V0).
+  // J = 1e20 (the top of its range): the 2.8e7 N·m of A·L·P1 moves x by 3e-12 m in 2 s, which
+  // changes P1 by βe·A·x/V0 ≈ 0.02 Pa, 1 % of the 2 Pa tolerance.
   const double tau_s = 0.5;
   const double p10 = 2e7;
   const auto out = run_paper(with(accurate(), {"scenario.duration_s=2", "scenario.output_period_s=0.1",
-                                               "plant.inertia_kg_m2=1e40", fmt::format("initial.p1_pa={}", p10),
+                                               "plant.inertia_kg_m2=1e20", fmt::format("initial.p1_pa={}", p10),
                                                fmt::format("plant.leakage_m3_per_s_pa={}", 5.66e-2 / 1e9 / tau_s),
                                                "load.type=constant", "pid.kp_v_per_m=0", "pid.ki_v_per_m_s=0",
                                                "pid.kd_v_s_per_m=0", "integrator.max_step_s=0.1"}));

@@ -19,7 +19,8 @@ void expect_rejected(const std::vector<std::string>& overrides, const std::strin
 
 TEST(WorkLimits, TinyPeriodsAndHugeDurationsAreRejectedByKey) {
   expect_rejected({"scenario.output_period_s=1e-300"}, "scenario.output_period_s");
-  expect_rejected({"scenario.duration_s=1e15"}, "output rows");
+  expect_rejected({"scenario.duration_s=1e15"}, "scenario.duration_s");  // beyond its range (1e6 s)
+  expect_rejected({"scenario.duration_s=1e5"}, "output rows");           // in range, 1e8 rows at 1 ms
   expect_rejected({"control.mode=sampled", "control.sample_period_s=1e-300"}, "control.sample_period_s");
   expect_rejected({"integrator.max_step_s=1e-300"}, "integrator.max_step_s");
   expect_rejected({"integrator.method=rk4", "integrator.step_s=1e-300"}, "integrator.step_s");
