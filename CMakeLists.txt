@@ -63,7 +63,8 @@ if(CATS_SANITIZE)
   # (its header-only mode) so that ASan, UBSan and the fuzzer's coverage see it too.
   get_target_property(CATS_TOML_INCLUDE tomlplusplus::tomlplusplus INTERFACE_INCLUDE_DIRECTORIES)
   target_include_directories(cats SYSTEM PRIVATE ${CATS_TOML_INCLUDE})
-  target_compile_definitions(cats PRIVATE TOML_HEADER_ONLY=1)
+  # and with its own assertions off (src/scenario/toml.hpp says why).
+  target_compile_definitions(cats PRIVATE TOML_HEADER_ONLY=1 CATS_TOML_ASSERTS_OFF=1)
 else()
   target_link_libraries(cats PRIVATE tomlplusplus::tomlplusplus)
 endif()

@@ -46,7 +46,7 @@ for job in $JOBS; do
       mkdir -p build-sanitize/fuzz-corpus build-sanitize/fuzz-artifacts
       build-sanitize/tests/fuzz/fuzz_scenario -dict=build-sanitize/tests/fuzz/scenario.dict \
         -max_total_time="$FUZZ_SECONDS" -timeout=20 -max_len=8192 -print_final_stats=1 \
-        -artifact_prefix=build-sanitize/fuzz-artifacts/ build-sanitize/fuzz-corpus scenarios
+        -artifact_prefix=build-sanitize/fuzz-artifacts/ build-sanitize/fuzz-corpus scenarios tests/fuzz/regressions
       ;;
     *)
       echo "test.sh: unknown job '$job' (expected release or sanitize)" >&2

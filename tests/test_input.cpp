@@ -326,6 +326,35 @@ TEST_F(Input, NonAsciiOutsideStringsIsRejectedBeforeParsing) {
   EXPECT_THAT(r.err, HasSubstr("dot.toml:1:1:"));
 }
 
+// "[#" (a table header that begins with a comment sign) failed an assertion in toml++ 3.3.0's
+// parse_key (found by tests/fuzz in a Debug build; Release answered with a syntax error).
+TEST_F(Input, ATableHeaderThatDoesNotBeginWithAKeyIsRejectedBeforeParsing) {
+  const std::string why = "a table header must begin with a key";
+  EXPECT_THAT(reject("[#"), HasSubstr("bad.toml:1:2: " + why));
+  EXPECT_THAT(reject("[plant]\ninertia_kg_m2 = 1 # c\n  [[ #\n"), HasSubstr("bad.toml:3:6: " + why));
+  EXPECT_THAT(reject("[ ]\n"), HasSubstr("bad.toml:1:3: " + why));
+  // Arrays are values, not headers: a '[' after '=' or inside an array, on any line, passes.
+  // They reach the loader, which then names the first unknown key.
+  EXPECT_THAT(reject("a = [ # c\n  [ # d\n 1], [#e\n2]]\n[t]\nb = [[1]]\n"),
+              AllOf(Not(HasSubstr(why)), HasSubstr("unknown")));
+  EXPECT_THAT(reject("s = \"\"\"\n[#\"\"\"\n['x']\n[\"y\"]\n[ -a ]\n[[_b]]\n"),
+              AllOf(Not(HasSubstr(why)), HasSubstr("unknown")));
+}
+
+// a=6'·' reached toml++ 3.3.0's "unreachable" branch too: its number lookahead ran past the
+// quote (tests/fuzz). A quote inside or directly after a number, a sign or a date is rejected first.
+TEST_F(Input, AQuoteDirectlyAfterANumberIsRejectedBeforeParsing) {
+  const std::string why = "a quote inside or directly after a value";
+  EXPECT_THAT(reject("a=6'\xC2\xB7'"), HasSubstr("bad.toml:1:4: " + why));
+  EXPECT_THAT(reject("[plant]\ninertia_kg_m2 = 1e4\"x\"\n"), HasSubstr("bad.toml:2:20: " + why));
+  EXPECT_THAT(reject("a = [1, -'x']"), HasSubstr("bad.toml:1:10: " + why));
+  EXPECT_THAT(reject("a = 1979-05-27 07:32'x'"), HasSubstr("bad.toml:1:21: " + why));
+  EXPECT_THAT(reject("a = [[6['x']]]"), HasSubstr("bad.toml:1:9: " + why));
+  EXPECT_THAT(reject("a = 6{'x'}"), HasSubstr("bad.toml:1:7: " + why));
+  // A string after a number and a separator, or a quoted part of a dotted key, is not one.
+  EXPECT_THAT(reject("a = [6, 'x', 1979-05-27 'y']\n1.'z' = 2\n"), Not(HasSubstr(why)));
+}
+
 TEST_F(Input, Utf8InsideStringsAndCommentsStillLoads) {
   const Scenario sc = load_scenario(dir_.write(
       "u.toml", "# Prüfstand: torque in N·m\n[scenario]\ndescription = \"2 MN·m, x_d = 0.5 mm·sin(2π·f·t)\"  # µm\n"

@@ -1,5 +1,6 @@
 #include "input.hpp"
 
+#include <cctype>
 #include <cerrno>
 #include <cstring>
 
@@ -142,8 +143,63 @@ std::string toml_text_problem(std::string_view text, const std::string& file) {
     while (at + k < text.size() && text[at + k] == c) ++k;
     return k;
   };
+  // Where a '[' opens a table header rather than an array: outside any array value, as the
+  // first thing on its line. toml++ 3.3.0 asserts (Debug) that a header's first key starts with
+  // a key character or a quote, so a header such as "[#" is reported here instead.
+  std::size_t array_depth = 0;
+  char last = '\n';  // the last significant byte outside strings and comments
+  auto header_problem = [&](std::size_t at) -> std::string {
+    std::size_t k = at + 1;
+    if (k < text.size() && text[k] == '[') ++k;
+    while (k < text.size() && (text[k] == ' ' || text[k] == '\t')) ++k;
+    const char n = k < text.size() ? text[k] : '\n';
+    const bool key_start = std::isalnum(static_cast<unsigned char>(n)) != 0 || n == '_' || n == '-' || n == '"' ||
+                           n == '\'';
+    if (key_start) return {};
+    return problem(k, "a table header must begin with a key (letters, digits, '_', '-' or a quoted key)");
+  };
+  // A value that begins with a digit or a sign (a number, a date or a time): toml++ 3.3.0 reads
+  // ahead of such a value, so a quote inside it does not open a string there and a non-ASCII
+  // byte behind that quote reaches the same "unreachable" branch (tests/fuzz found a=6'·' and
+  // a=[6['·']). TOML never allows a quote inside or directly after a value: reported here.
+  // Its lookahead ends only at whitespace, ',', ']', '}', '#' or a line end (a space between a
+  // date and a time does not end it).
+  bool in_number = false;
+  auto ends_value = [](unsigned char b) {
+    return b == ' ' || b == '\t' || b == '\r' || b == '\n' || b == ',' || b == ']' || b == '}' || b == '#';
+  };
   for (std::size_t i = 0; i < text.size(); ++i) {
     const auto c = static_cast<unsigned char>(text[i]);
+    if (state == State::bare) {
+      if (in_number) {
+        const bool date_time_space =
+            c == ' ' && i + 1 < text.size() && std::isdigit(static_cast<unsigned char>(text[i + 1])) != 0;
+        if (c == '"' || c == '\'') {
+          return problem(i, "a quote inside or directly after a value (TOML needs ',', ']', '}', a comment or a line end "
+                            "after a value)");
+        }
+        in_number = !ends_value(c) || date_time_space;
+      } else if ((std::isdigit(c) != 0 || c == '+' || c == '-') &&
+                 (last == '=' || (array_depth > 0 && (last == '[' || last == ',')))) {
+        in_number = true;
+      }
+    }
+    if (state == State::bare && c == '[') {
+      if (array_depth > 0 || last == '=' || last == ',') {
+        ++array_depth;
+      } else if (last == '\n') {
+        if (std::string why = header_problem(i); !why.empty()) return why;
+      }
+    } else if (state == State::bare && c == ']' && array_depth > 0) {
+      --array_depth;
+    }
+    if (c == '\n') {
+      if (array_depth == 0 && state != State::multiline_basic && state != State::multiline_literal) last = '\n';
+    } else if (state == State::bare && c != ' ' && c != '\t' && c != '\r' && c != '#' && c != '"' && c != '\'') {
+      last = static_cast<char>(c);
+    } else if (state == State::bare && (c == '"' || c == '\'')) {
+      last = 'v';  // a string value or a quoted key
+    }
     if (c >= 0x80) {
       if (state == State::bare) {
         return problem(i, fmt::format("non-ASCII byte 0x{:02X} outside a string or comment (TOML allows them only "

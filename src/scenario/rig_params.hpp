@@ -3,7 +3,7 @@
 #include <string>
 #include <vector>
 
-#include <toml++/toml.h>
+#include "toml.hpp"
 
 #include "cats/plant/rig.hpp"
 

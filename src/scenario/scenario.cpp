@@ -7,7 +7,7 @@
 
 #include <fmt/format.h>
 #include <fmt/ranges.h>
-#include <toml++/toml.h>
+#include "toml.hpp"
 
 #include "input.hpp"
 #include "rig_params.hpp"

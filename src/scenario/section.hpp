@@ -12,7 +12,7 @@
 
 #include <fmt/format.h>
 #include <fmt/ranges.h>
-#include <toml++/toml.h>
+#include "toml.hpp"
 
 #include "cats/scenario/scenario.hpp"
 

@@ -20,7 +20,9 @@ add_dependencies(fuzz_scenario fuzz_scenario_dict)
 
 # Every shipped scenario, once through the fuzz entry (no fuzzing): it must not crash.
 if(CATS_BUILD_TESTS)
-  file(GLOB CATS_FUZZ_SEEDS CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/scenarios/*.toml)
+  # regressions/: inputs the fuzzer once crashed on (kept as they were found, plus a minimal one).
+  file(GLOB CATS_FUZZ_SEEDS CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/scenarios/*.toml
+       ${CMAKE_CURRENT_SOURCE_DIR}/regressions/*.toml)
   add_test(NAME fuzz_scenario_seeds COMMAND fuzz_scenario ${CATS_FUZZ_SEEDS})
   set_tests_properties(fuzz_scenario_seeds PROPERTIES TIMEOUT 120 LABELS fuzz)
 endif()
