@@ -1,10 +1,9 @@
-// cats linearize SCENARIO --controller NAME [--at T_S]
+// cats linearize SCENARIO --controller NAME [--at T_S] [--sampled]
 #include <iostream>
 
 #include <fmt/format.h>
 
 #include "cats/sim/linearize.hpp"
-#include "cats/sim/simulate.hpp"
 #include "commands.hpp"
 
 namespace cats::cli {
@@ -13,45 +12,51 @@ namespace {
 struct Options : ScenarioOptions {
   std::string controller;
   double at_s = 5.0;
+  bool sampled = false;
 };
 
-void cmd_linearize(const Options& o) {
-  Scenario sc = load_scenario(o.scenario, o.overrides);
-  if (!(o.at_s >= 0.0 && o.at_s <= sc.sim.duration_s)) {
-    throw ScenarioError(fmt::format("--at: expected a time within the scenario's [0, duration_s = {}] s, got {}",
-                                    sc.sim.duration_s, o.at_s));
-  }
-  const std::string name = o.controller.empty() ? sc.controller : o.controller;
-  const auto plant = make_plant(sc);
-  const auto controller = make_controller(sc, name);
-  // The state the run reaches at --at, in continuous control (the Jacobian of a sampled loop
-  // is not a matrix of one right-hand side).
-  sc.sim.mode = ControlMode::continuous;
-  std::vector<double> z;
-  std::vector<std::string> names;
-  if (o.at_s > 0.0) {
-    sc.sim.duration_s = o.at_s;
-    sc.sim.output_period_s = o.at_s;
-    const SimulationResult run = simulate(*plant, *controller, sc.reference_m, sc.sim);
-    if (!run.complete) throw std::runtime_error(fmt::format("the run to t = {} s failed: {}", o.at_s, run.error));
-    z = run.final_state;
-    names = run.state_names;
-  }
-  const ClosedLoop loop(*plant, *controller, sc.reference_m, sc.sim.command_limit_v, ControlMode::continuous);
-  std::vector<double> scale(loop.size());
-  loop.state_scale(scale);
-  if (z.empty()) {
-    z.resize(loop.size());
-    loop.initial_state(z);
-    for (auto n : plant->state_names()) names.emplace_back(n);
-    for (auto n : controller->state_names()) names.emplace_back(n);
-  }
-  const Linearization lin = linearize(loop, o.at_s, z, scale);
-  std::cout << fmt::format("{} / {}: closed loop linearised at t = {} s (continuous control, time frozen)\n",
-                           sc.name, name, o.at_s);
+void print_state(const std::vector<std::string>& names, const std::vector<double>& z) {
   std::cout << "state:";
   for (std::size_t i = 0; i < z.size(); ++i) std::cout << fmt::format(" {} = {:.6g}", names[i], z[i]);
-  std::cout << fmt::format("\n\n{:>14} {:>14} {:>16} {:>10}\n", "Re λ (1/s)", "Im λ (1/s)", "frequency (Hz)", "damping");
+  std::cout << "\n";
+}
+
+void cmd_linearize(const Options& o) {
+  const Scenario sc = load_scenario(o.scenario, o.overrides);
+  const std::string name = o.controller.empty() ? sc.controller : o.controller;
+  const ScenarioLinearization result = linearize_scenario(sc, name, o.at_s, o.sampled);
+  const std::string sensors = result.quantisers_removed
+                                  ? "sensor quantisers removed for the derivatives (the operating point is from a run "
+                                    "with them)"
+                                  : "no sensor quantisers";
+  if (o.sampled) {
+    const SampledLinearization& lin = result.sampled;
+    std::cout << fmt::format(
+        "{} / {}: sampled loop linearised over one period Ts = {} s at t = {} s, {} sample(s) of delay, ideal "
+        "sampling ({}); operating point from a continuous-control run\n",
+        sc.name, name, lin.period_s, o.at_s, lin.delay_samples, sensors);
+    print_state(result.state_names, lin.state);
+    std::cout << fmt::format("\n{:>14} {:>14} {:>12} {:>16} {:>18}\n", "Re μ", "Im μ", "|μ|", "frequency (Hz)",
+                             "ln|μ|/Ts (1/s)");
+    for (const SampledEigenmode& m : lin.modes) {
+      std::cout << fmt::format("{:>14.6g} {:>14.6g} {:>12.8f} {:>16.6g} {:>18.6g}\n", m.multiplier.real(),
+                               m.multiplier.imag(), m.magnitude, m.frequency_hz, m.growth_rate_per_s);
+    }
+    const double tol = SampledLinearization::kUnitCircleTolerance;
+    if (lin.unstable()) {
+      std::cout << fmt::format("\nUNSTABLE: at least one multiplier lies outside the unit circle (|μ| > 1 + {:.3g}).\n",
+                               tol);
+    } else {
+      std::cout << fmt::format("\nNo multiplier lies outside the unit circle (beyond the round-off bound {:.3g}).\n", tol);
+    }
+    if (lin.marginal()) std::cout << "Marginal: at least one multiplier is on the unit circle within that bound.\n";
+    return;
+  }
+  const Linearization& lin = result.continuous;
+  std::cout << fmt::format("{} / {}: closed loop linearised at t = {} s (continuous control, time frozen; {})\n",
+                           sc.name, name, o.at_s, sensors);
+  print_state(result.state_names, lin.state);
+  std::cout << fmt::format("\n{:>14} {:>14} {:>16} {:>10}\n", "Re λ (1/s)", "Im λ (1/s)", "frequency (Hz)", "damping");
   for (const Eigenmode& m : lin.modes) {
     std::cout << fmt::format("{:>14.6g} {:>14.6g} {:>16.6g} {:>10.4f}\n", m.eigenvalue.real(), m.eigenvalue.imag(),
                              m.natural_frequency_hz, m.damping_ratio);
@@ -74,11 +79,14 @@ void register_linearize(CLI::App& app) {
   static Options o;
   CLI::App* cmd = app.add_subcommand(
       "linearize",
-      "Linearise the closed loop (plant and controller states together, central differences) about the state "
-      "a continuous-control run reaches at --at; print eigenvalues with frequency (Hz) and damping ratio.");
+      "Linearise the closed loop (plant and controller states together, central differences, sensor quantisers "
+      "removed) about the state a continuous-control run reaches at --at; print eigenvalues with frequency (Hz) "
+      "and damping ratio. --sampled: the sampled loop's map over one control.sample_period_s instead, with "
+      "control.delay_samples (whole samples) and ideal sensors; print its multipliers.");
   add_scenario_options(cmd, o);
   cmd->add_option("--controller", o.controller, "Controller: pid or dobapc (default: the scenario's)");
   cmd->add_option("--at", o.at_s, "Time of the operating point, s (default 5)");
+  cmd->add_flag("--sampled", o.sampled, "Linearise the sampled loop's one-period map (multipliers μ per sample)");
   cmd->callback([] { guarded([] { cmd_linearize(o); }); });
 }
 

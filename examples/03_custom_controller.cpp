@@ -62,7 +62,7 @@ int main() {
     std::fprintf(stderr, "run stopped: %s\n", result.error.c_str());
     return 1;
   }
-  const cats::Metrics metrics = cats::compute_metrics(result.trajectory, cats::kBaseColumns);
+  const cats::Metrics metrics = cats::compute_metrics(result.trajectory, cats::kBaseColumns, settings);
   std::printf("%s on the reduced plant, %.1f s, %zu steps\n", std::string(controller.name()).c_str(),
               result.end_time_s, result.steps);
   for (const auto& [name, value] : metrics) std::printf("  %-32s %.6g\n", name.c_str(), value);

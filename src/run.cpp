@@ -8,7 +8,7 @@ RunOutput run_scenario(const Scenario& scenario, const std::string& controller, 
   RunOutput out;
   out.controller = controller;
   out.result = simulate(*plant, *ctrl, scenario.reference_m, scenario.sim, progress);
-  out.metrics = compute_metrics(out.result.trajectory, kBaseColumns);
+  out.metrics = compute_metrics(out.result.trajectory, kBaseColumns, scenario.sim);
   return out;
 }
 

@@ -98,7 +98,7 @@ std::vector<std::string> metric_names(const Scenario& scenario, const std::strin
   empty.columns = {"t_s", "xd_m", "x_m", "v_mps", "p1_pa", "p2_pa", "u_v", "load_torque_nm", "error_m"};
   for (auto name : ctrl->signal_names()) empty.columns.emplace_back(name);
   std::vector<std::string> names;
-  for (const auto& [name, value] : compute_metrics(empty, kBaseColumns)) names.push_back(name);
+  for (const auto& [name, value] : compute_metrics(empty, kBaseColumns, scenario.sim)) names.push_back(name);
   return names;
 }
 

@@ -88,7 +88,7 @@ TEST(Dobapc, LyapunovFunctionNeverIncreasesUnderThePapersAssumptions) {
     const OracleDobapc oracle(inner, plant);
     const SimulationResult r = simulate(plant, oracle, sc.reference_m, sc.sim);
     ASSERT_TRUE(r.complete) << r.error;
-    ASSERT_LT(compute_metrics(r.trajectory, kBaseColumns)[4].second, sc.sim.command_limit_v)
+    ASSERT_LT(metric(compute_metrics(r.trajectory, kBaseColumns, sc.sim), "max_abs_u_v"), sc.sim.command_limit_v)
         << "the proof assumes an unsaturated valve";
     const std::vector<double> v3 = lyapunov_v3(r.trajectory, sc.dobapc, damping);
     for (std::size_t i = 1; i < v3.size(); ++i) {
@@ -250,6 +250,52 @@ TEST(Dobapc, GeneralReferenceFormReducesToThePapersEquationsForZeroReference) {
     near(k.y3_dot, y3d);
     near(k.u_x, uxp);
     near(k.u_v, u);
+  }
+}
+
+// The general-reference terms of eq. (17) and ẏ3 (eq. 24): ẍ_d enters y3, and x⃛_d and ẍ_d enter
+// ẏ3. Two independent checks for references with non-zero second and third derivatives:
+//   y3 against eq. (17) as printed, and ẏ3 against the time derivative of y3 along the motion the
+//   controller assumes (ẋ1 = x2, ẋ2 = its observer's estimate, T̂ and B̂ at their rates, P2
+//   constant, the reference moving with its own derivatives). y3 is quadratic in those states and
+//   the path is linear in time, so a central difference is exact but for round-off. Dropping ẍ_d
+//   from y3 (or everywhere) fails the first; dropping x⃛_d or ẍ_d from ẏ3 fails the second; u is
+//   then eq. (24) with that ẏ3.
+TEST(Dobapc, VirtualPressureAndItsRateCarryTheReferencesSecondAndThirdDerivatives) {
+  const DobapcParams p;
+  const Dobapc c(p);
+  const ReducedParams& m = p.model;
+  const double J = m.inertia_kg_m2, A = m.piston_area_m2, L = m.lever_arm_m;
+  const double a = 2 * A * L * L / J;
+  std::mt19937_64 rng(20220502);
+  std::uniform_real_distribution<double> ux(-1, 1), mag(0.5, 1.0);
+  for (int trial = 0; trial < 100; ++trial) {
+    const double x1 = 2e-4 * ux(rng), x2 = 2e-3 * ux(rng), x3 = 1.2e7 + 1e7 * ux(rng), p2 = 5e5;
+    const double xc[3] = {x2 + 1e-4 * ux(rng), 3e6 + 2e6 * ux(rng), 1e3 * ux(rng)};
+    const double sign2 = ux(rng) < 0 ? -1.0 : 1.0, sign3 = ux(rng) < 0 ? -1.0 : 1.0;
+    const Reference r{2e-4 * ux(rng), 2e-3 * ux(rng), sign2 * 1e-3 * mag(rng), sign3 * 5e-2 * mag(rng)};
+    const Dobapc::Terms k = c.terms(xc, Measurement{0.0, x1, x2, x3, p2}, r);
+    // eq. (15) and (17), general reference.
+    const double s = (x2 - r.v_mps) + p.lambda * (x1 - r.x_m);
+    const double y3 = p2 + (L / J * xc[1] + x2 / J * xc[2] + r.a_mps2 - p.lambda * (x2 - r.v_mps) - p.eta1 * s) / a;
+    ASSERT_GT(std::abs(r.a_mps2 / a), 1e4 * 1e-9 * std::abs(y3)) << "ẍd must be visible in y3";
+    EXPECT_NEAR(k.y3, y3, 1e-9 * std::abs(y3)) << "trial " << trial;
+    // dy3/dt along the assumed motion, by a central difference of the controller's own y3.
+    const double dt = 1e-4;
+    auto y3_at = [&](double t) {
+      const double xct[3] = {xc[0], xc[1] + t * k.t_hat_dot, xc[2] + t * k.b_hat_dot};
+      const Reference rt{r.x_m + t * r.v_mps, r.v_mps + t * r.a_mps2, r.a_mps2 + t * r.j_mps3, r.j_mps3};
+      return c.terms(xct, Measurement{t, x1 + t * x2, x2 + t * k.x2_hat_dot, x3, p2}, rt).y3;
+    };
+    const double y3_rate = (y3_at(dt) - y3_at(-dt)) / (2 * dt);
+    const double tol = 1e-8 * std::abs(k.y3_dot) + 1e-9 * std::abs(y3) / dt;
+    ASSERT_GT(std::abs(r.j_mps3 / a), 10 * tol) << "x⃛d must be visible in ẏ3";
+    ASSERT_GT(std::abs((p.lambda + p.eta1) * r.a_mps2 / a), 10 * tol) << "ẍd must be visible in ẏ3";
+    EXPECT_NEAR(k.y3_dot, y3_rate, tol) << "trial " << trial;
+    // eq. (24) with that ẏ3.
+    const double h = (m.initial_volume_m3 + A * x1) / m.bulk_modulus_pa;
+    const double uxp = A * x2 + m.leakage_m3_per_s_pa * x3 + h * (y3_rate - p.eta2 * (x3 - y3) - p.beta4 / p.beta3 * a * s);
+    EXPECT_NEAR(k.u_x, uxp, h * tol + 1e-9 * std::abs(uxp)) << "trial " << trial;
   }
 }
 

@@ -14,6 +14,7 @@
 #include "cats/plant/rig.hpp"
 #include "cats/run.hpp"
 #include "cats/scenario/scenario.hpp"
+#include "cats/sim/linearize.hpp"
 
 namespace cats {
 namespace {
@@ -402,6 +403,24 @@ TEST(Rig, DirectionalValveSwitchesThePairsOverItsTransitionTime) {
   }
   const RunOutput cw = run_scenario(load_scenario(scenario_path("rig-clockwise.toml")), "dobapc");
   ASSERT_TRUE(cw.result.complete) << cw.result.error;
+}
+
+// `cats linearize scenarios/paper-rig.toml --controller pid --at 5` said UNSTABLE (+2.1e-4 1/s):
+// its central differences crossed the 1 µm displacement staircase. Linearised without the
+// quantisers (linearize_scenario), the rig's PID loop has no eigenvalue in the right half-plane,
+// while the reduced model's PID instability (the 27.4 Hz oil-column mode, +0.188 1/s) is still found.
+TEST(Rig, PidLinearisationAtFiveSecondsIsNotSpuriouslyUnstableFromTheSensorStaircase) {
+  const ScenarioLinearization rig = linearize_scenario(load_scenario(scenario_path("paper-rig.toml")), "pid", 5.0, false);
+  EXPECT_TRUE(rig.quantisers_removed);
+  ASSERT_FALSE(rig.continuous.modes.empty());
+  const std::complex<double> top = rig.continuous.modes.front().eigenvalue;
+  EXPECT_FALSE(rig.continuous.unstable()) << "least stable eigenvalue " << top << " 1/s";
+  const ScenarioLinearization reduced = linearize_scenario(load_scenario(scenario_path("paper.toml")), "pid", 5.0, false);
+  EXPECT_FALSE(reduced.quantisers_removed);
+  ASSERT_TRUE(reduced.continuous.unstable());
+  const Eigenmode& oil = reduced.continuous.modes.front();
+  EXPECT_NEAR(oil.eigenvalue.real(), 0.188, 0.005);
+  EXPECT_NEAR(oil.natural_frequency_hz, 27.41, 0.05);
 }
 
 TEST(Rig, ScenarioRejectsUnknownRigKeysAndBadReliefBand) {

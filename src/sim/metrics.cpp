@@ -29,23 +29,41 @@ struct Stats {
 
 }  // namespace
 
-Metrics compute_metrics(const Trajectory& trajectory, std::size_t first_signal_column) {
+double saturation_threshold_v(const SimulationSettings& settings) noexcept {
+  const double limit = settings.command_limit_v;
+  const int bits = settings.sampling.dac_bits;
+  // dac(): lsb = limit/2^(bits−1), and +limit comes out as limit − lsb.
+  const double lsb = settings.mode == ControlMode::sampled && bits > 0 ? std::ldexp(limit, 1 - bits) : 0.0;
+  return limit - lsb - 1e-9 * limit;
+}
+
+Metrics compute_metrics(const Trajectory& trajectory, std::size_t first_signal_column,
+                        const SimulationSettings& settings) {
+  const double saturated_v = saturation_threshold_v(settings);
   const std::size_t t_col = trajectory.column("t_s");
   const std::size_t e_col = trajectory.column("error_m");
   const std::size_t u_col = trajectory.column("u_v");
   const std::size_t cols = trajectory.columns.size();
   Stats error, error_settled, u;
+  // Left-endpoint rule: the u logged at t_i is the command applied from t_i on.
+  double saturated_s = 0.0;
   std::vector<Stats> sig(cols - first_signal_column), sig_settled(cols - first_signal_column);
   for (std::size_t row = 0; row < trajectory.rows(); ++row) {
     const bool settled = trajectory.at(row, t_col) >= kSettleTime_s;
     error.add(trajectory.at(row, e_col));
     u.add(trajectory.at(row, u_col));
+    if (row + 1 < trajectory.rows() && std::abs(trajectory.at(row, u_col)) >= saturated_v) {
+      saturated_s += trajectory.at(row + 1, t_col) - trajectory.at(row, t_col);
+    }
     if (settled) error_settled.add(trajectory.at(row, e_col));
     for (std::size_t c = first_signal_column; c < cols; ++c) {
       sig[c - first_signal_column].add(trajectory.at(row, c));
       if (settled) sig_settled[c - first_signal_column].add(trajectory.at(row, c));
     }
   }
+  const double span_s = trajectory.rows() > 1
+                            ? trajectory.at(trajectory.rows() - 1, t_col) - trajectory.at(0, t_col)
+                            : 0.0;
   Metrics out = {
       {"max_abs_error_m", error.max()},
       {"rms_error_m", error.rms()},
@@ -53,6 +71,7 @@ Metrics compute_metrics(const Trajectory& trajectory, std::size_t first_signal_c
       {"rms_error_after_0p3s_m", error_settled.rms()},
       {"max_abs_u_v", u.max()},
       {"rms_u_v", u.rms()},
+      {"saturated_fraction", span_s > 0.0 ? saturated_s / span_s : std::numeric_limits<double>::quiet_NaN()},
   };
   for (std::size_t c = first_signal_column; c < cols; ++c) {
     const std::string& name = trajectory.columns[c];
