@@ -3,6 +3,8 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <complex>
+#include <limits>
 #include <random>
 #include <vector>
 
@@ -10,6 +12,7 @@
 #include "cats/control/pid.hpp"
 #include "cats/run.hpp"
 #include "cats/scenario/scenario.hpp"
+#include "cats/sim/linearize.hpp"
 
 namespace cats {
 namespace {
@@ -182,10 +185,11 @@ TEST(SampledMode, EveryDiscretisationConvergesToContinuousModeAsTsShrinks) {
   }
 }
 
-// The claim, as a reference result: on the paper's test with ideal sampling, forward-Euler
-// dobapc matches continuous mode at 0.5 ms (α·Ts = 1) and is lost beyond α·Ts = 2, while zoh still
-// keeps the paper's ±0.05 mm after 0.3 s at 2 ms (docs/sampling.md, the study).
-TEST(DobapcSampled, ForwardEulerIsLostBeyondAlphaTsTwoAndZohIsNot) {
+// A reference result on the paper's test with ideal sampling (no delay): forward-Euler dobapc
+// matches continuous mode at 0.5 ms and diverges at 2 ms, while zoh still keeps the paper's
+// ±0.05 mm after 0.3 s at 2 ms (docs/sampling.md, the study). Where between the two Euler is
+// lost, and why, is the sampled linearisation's test below.
+TEST(DobapcSampled, ForwardEulerMatchesContinuousAtHalfAMillisecondAndDivergesAtTwoWhileZohHolds) {
   const auto file = CATS_SOURCE_DIR "/scenarios/paper.toml";
   auto run = [&](const std::string& disc, const std::string& ts) {
     return run_scenario(load_scenario(file, {"scenario.duration_s=2.0", "control.mode=sampled",
@@ -202,6 +206,69 @@ TEST(DobapcSampled, ForwardEulerIsLostBeyondAlphaTsTwoAndZohIsNot) {
   const RunOutput zoh_slow = run("zoh", "2e-3");
   ASSERT_TRUE(zoh_slow.result.complete) << zoh_slow.result.error;
   EXPECT_LT(metric(zoh_slow.metrics, "max_abs_error_after_0p3s_m"), 5e-5);
+}
+
+Scenario euler_ideal(const std::string& ts, const std::string& delay) {
+  return load_scenario(CATS_SOURCE_DIR "/scenarios/paper.toml",
+                       {"control.mode=sampled", "control.sample_period_s=" + ts, "control.delay_samples=" + delay,
+                        "dobapc.discretisation=euler"});
+}
+
+double largest_multiplier(const SampledLinearization& lin) {
+  return lin.modes.front().magnitude;
+}
+
+// The sampled linearisation against the continuous one: as Ts → 0 the multipliers of the one-period
+// map are e^{λ·Ts} of the continuous eigenvalues (ln μ/Ts → λ), for PID's unstable 27.4 Hz oil mode
+// and dobapc's poles alike. Forward Euler on the controller memory and the zero-order hold move
+// ln μ/Ts from λ by O(λ²·Ts) (e.g. ln(1 − α·Ts)/Ts = −α − α²·Ts/2 − …): the bound is λ²·Ts.
+TEST(SampledLinearisation, MultipliersTendToTheExponentialsOfTheContinuousEigenvalues) {
+  for (const std::string controller : {"pid", "dobapc"}) {
+    const Scenario sc = euler_ideal("2e-6", "0");
+    const ScenarioLinearization cont = linearize_scenario(sc, controller, 5.0, false);
+    const ScenarioLinearization samp = linearize_scenario(sc, controller, 5.0, true);
+    ASSERT_EQ(cont.continuous.modes.size(), samp.sampled.modes.size());
+    for (const Eigenmode& m : cont.continuous.modes) {
+      double best = std::numeric_limits<double>::infinity();
+      for (const SampledEigenmode& s : samp.sampled.modes) {
+        best = std::min(best, std::abs(std::log(s.multiplier) / samp.sampled.period_s - m.eigenvalue));
+      }
+      EXPECT_LT(best, std::norm(m.eigenvalue) * samp.sampled.period_s + 1e-4 * std::abs(m.eigenvalue) + 1e-3)
+          << controller << ": λ = " << m.eigenvalue;
+    }
+    EXPECT_EQ(cont.continuous.unstable(), samp.sampled.unstable()) << controller;
+  }
+}
+
+// Forward-Euler dobapc with ideal sampling is not lost at α·Ts = 2 (1 ms) by its observer: the
+// one-period map of the whole loop gets a multiplier μ < −1 (an alternation at the Nyquist
+// frequency) between 0.842 and 0.843 ms without delay, and between 1.22 and 1.23 ms with one sample
+// of delay (measured; docs/sampling.md). The nonlinear runs agree: without delay, 0.84 ms tracks as
+// in continuous mode and 0.85 ms runs in a saturated limit cycle; with one sample of delay 1.22 ms
+// tracks and 1.23 ms diverges.
+TEST(SampledLinearisation, ForwardEulerDobapcLosesANyquistModeNearPoint843msOr1point22msWithOneSampleOfDelay) {
+  struct Point {
+    std::string ts, delay;
+    bool unstable;
+  };
+  for (const Point& c : {Point{"8.42e-4", "0", false}, Point{"8.43e-4", "0", true}, Point{"1.22e-3", "1", false},
+                         Point{"1.23e-3", "1", true}}) {
+    const Scenario sc = euler_ideal(c.ts, c.delay);
+    const SampledLinearization lin = linearize_scenario(sc, "dobapc", 5.0, true).sampled;
+    EXPECT_EQ(lin.unstable(), c.unstable) << "Ts = " << c.ts << ", delay " << c.delay << ": |μ| = " << largest_multiplier(lin);
+    if (c.unstable) {
+      EXPECT_LT(lin.modes.front().multiplier.real(), -1.0) << "Ts = " << c.ts;
+      EXPECT_NEAR(lin.modes.front().multiplier.imag(), 0.0, 1e-12) << "Ts = " << c.ts;
+    }
+  }
+  auto run = [](const std::string& ts, const std::string& delay) { return run_scenario(euler_ideal(ts, delay), "dobapc"); };
+  const RunOutput fine = run("8.4e-4", "0"), cycling = run("8.5e-4", "0");
+  ASSERT_TRUE(fine.result.complete && cycling.result.complete);
+  EXPECT_EQ(metric(fine.metrics, "saturated_fraction"), 0.0);
+  EXPECT_GT(metric(cycling.metrics, "saturated_fraction"), 0.3);
+  EXPECT_LT(metric(cycling.metrics, "max_abs_error_after_0p3s_m"), 5e-5) << "the limit cycle hides in u";
+  EXPECT_TRUE(run("1.22e-3", "1").result.complete);
+  EXPECT_FALSE(run("1.23e-3", "1").result.complete);
 }
 
 TEST(PaperPlcScenario, LoadsWithItsStatedSensorSet) {

@@ -306,13 +306,18 @@ std::vector<double> key_metrics(const RunOutput& o) {
           metric(o.metrics, "rms_error_m"), metric(o.metrics, "max_abs_u_v")};
 }
 
-TEST(Rig, HalvingTheCvodeToleranceMovesThePaperRigMetricsLessThanOnePercent) {
+// Halving CVODE's tolerances on paper-rig.toml. With ideal (smooth) sensors every metric is
+// continuous in the tolerance: measured at most 6.9e-7 relative (dobapc's max |e|); the bound
+// 1e-5 leaves a factor 14 for other compilers and libm. With the 1 µm sensors the max errors are
+// whole micrometres and must not move at all; RMS e moved 4.5e-5 and dobapc's max |u| 2.3e-3
+// (0.6328 → 0.6342 V: u reacts to which sample a step of the staircase falls on), bounded here at
+// about 10× and 4× those.
+TEST(Rig, HalvingTheCvodeToleranceMovesTheSmoothPaperRigMetricsLessThan1e5Relative) {
   const Scenario paper_rig = load_scenario(scenario_path("paper-rig.toml"));
   ASSERT_EQ(paper_rig.sim.integrator.method, IntegratorMethod::cvode);
   const char* names[] = {"max |e|", "max |e| after 0.3 s", "RMS e", "max |u|"};
-  // With the quantized displacement sensors the max-error metrics are whole micrometres; ideal
-  // sensors make every metric continuous in the tolerance.
-  for (const bool ideal_sensors : {false, true})
+  const double quantised_bound[] = {1e-12, 1e-12, 5e-4, 1e-2};
+  for (const bool ideal_sensors : {true, false})
   for (const std::string controller : {"pid", "dobapc"}) {
     Scenario sc = paper_rig;
     sc.rig.sensors.ideal = ideal_sensors;
@@ -324,8 +329,10 @@ TEST(Rig, HalvingTheCvodeToleranceMovesThePaperRigMetricsLessThanOnePercent) {
     ASSERT_TRUE(a.result.complete && b.result.complete);
     const auto ma = key_metrics(a), mb = key_metrics(b);
     for (std::size_t i = 0; i < ma.size(); ++i) {
-      EXPECT_LT(std::abs(ma[i] - mb[i]), 0.01 * std::abs(ma[i]))
-          << controller << (ideal_sensors ? " (ideal sensors) " : " ") << names[i] << ": " << ma[i] << " vs " << mb[i];
+      const double bound = ideal_sensors ? 1e-5 : quantised_bound[i];
+      EXPECT_LE(std::abs(ma[i] - mb[i]), bound * std::abs(ma[i]))
+          << controller << (ideal_sensors ? " (ideal sensors) " : " (1 µm sensors) ") << names[i] << ": " << ma[i]
+          << " vs " << mb[i] << ", relative " << std::abs(ma[i] - mb[i]) / std::abs(ma[i]);
     }
   }
 }
