@@ -25,10 +25,15 @@ void cmd_linearize(const Options& o) {
   const Scenario sc = load_scenario(o.scenario, o.overrides);
   const std::string name = o.controller.empty() ? sc.controller : o.controller;
   const ScenarioLinearization result = linearize_scenario(sc, name, o.at_s, o.sampled);
-  const std::string sensors = result.quantisers_removed
-                                  ? "sensor quantisers removed for the derivatives (the operating point is from a run "
-                                    "with them)"
-                                  : "no sensor quantisers";
+  // What the derivatives see: a quantiser's staircase has no useful slope, so it is removed
+  // (linearize_scenario); the rig's sensor offsets are smooth and stay.
+  const bool offsets = sc.plant_model == "rig" && !sc.rig.sensors.ideal &&
+                       (sc.rig.sensors.displacement_offset_i_m != 0.0 || sc.rig.sensors.displacement_offset_ii_m != 0.0 ||
+                        sc.rig.sensors.pressure_offset_a_pa != 0.0 || sc.rig.sensors.pressure_offset_b_pa != 0.0);
+  std::string sensors = offsets ? "ideal sensors but for their offsets" : "ideal sensors";
+  if (result.quantisers_removed) {
+    sensors += ": the rig's sensor quantisers removed for the derivatives, the operating point from a run with them";
+  }
   if (o.sampled) {
     const SampledLinearization& lin = result.sampled;
     std::cout << fmt::format(
@@ -79,7 +84,7 @@ void register_linearize(CLI::App& app) {
   static Options o;
   CLI::App* cmd = app.add_subcommand(
       "linearize",
-      "Linearise the closed loop (plant and controller states together, central differences, sensor quantisers "
+      "Linearise the closed loop (plant and controller states together, central differences, ideal sensors: quantisers "
       "removed) about the state a continuous-control run reaches at --at; print eigenvalues with frequency (Hz) "
       "and damping ratio. --sampled: the sampled loop's map over one control.sample_period_s instead, with "
       "control.delay_samples (whole samples) and ideal sensors; print its multipliers.");

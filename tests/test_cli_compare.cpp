@@ -111,6 +111,17 @@ TEST(CliLinearize, NegativeTimeIsRejected) {
   EXPECT_NE(o.out.find("--at"), std::string::npos) << o.out;
 }
 
+// The rig's 1 µm sensor staircase made central differences report PID UNSTABLE (+2.1e-4 1/s) at
+// 5 s; the derivatives now use ideal sensors, and the first line of the output says so.
+TEST(CliLinearize, RigIsLinearisedWithIdealSensorsAndSaysSo) {
+  const Outcome o = run("linearize " + std::string(CATS_SOURCE_DIR) + "/scenarios/paper-rig.toml --controller pid --at 5");
+  ASSERT_EQ(o.status, 0) << o.out;
+  const std::string first = o.out.substr(0, o.out.find('\n'));
+  EXPECT_NE(first.find("ideal sensors"), std::string::npos) << first;
+  EXPECT_NE(first.find("quantisers removed"), std::string::npos) << first;
+  EXPECT_EQ(o.out.find("UNSTABLE"), std::string::npos) << o.out;
+}
+
 }  // namespace
 
 namespace {
