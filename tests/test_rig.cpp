@@ -14,6 +14,7 @@
 #include "cats/plant/rig.hpp"
 #include "cats/run.hpp"
 #include "cats/scenario/scenario.hpp"
+#include "cats/sim/linearize.hpp"
 
 namespace cats {
 namespace {
@@ -305,13 +306,18 @@ std::vector<double> key_metrics(const RunOutput& o) {
           metric(o.metrics, "rms_error_m"), metric(o.metrics, "max_abs_u_v")};
 }
 
-TEST(Rig, HalvingTheCvodeToleranceMovesThePaperRigMetricsLessThanOnePercent) {
+// Halving CVODE's tolerances on paper-rig.toml. With ideal (smooth) sensors every metric is
+// continuous in the tolerance: measured at most 6.9e-7 relative (dobapc's max |e|); the bound
+// 1e-5 leaves a factor 14 for other compilers and libm. With the 1 µm sensors the max errors are
+// whole micrometres and must not move at all; RMS e moved 4.5e-5 and dobapc's max |u| 2.3e-3
+// (0.6328 → 0.6342 V: u reacts to which sample a step of the staircase falls on), bounded here at
+// about 10× and 4× those.
+TEST(Rig, HalvingTheCvodeToleranceMovesTheSmoothPaperRigMetricsLessThan1e5Relative) {
   const Scenario paper_rig = load_scenario(scenario_path("paper-rig.toml"));
   ASSERT_EQ(paper_rig.sim.integrator.method, IntegratorMethod::cvode);
   const char* names[] = {"max |e|", "max |e| after 0.3 s", "RMS e", "max |u|"};
-  // With the quantized displacement sensors the max-error metrics are whole micrometres; ideal
-  // sensors make every metric continuous in the tolerance.
-  for (const bool ideal_sensors : {false, true})
+  const double quantised_bound[] = {1e-12, 1e-12, 5e-4, 1e-2};
+  for (const bool ideal_sensors : {true, false})
   for (const std::string controller : {"pid", "dobapc"}) {
     Scenario sc = paper_rig;
     sc.rig.sensors.ideal = ideal_sensors;
@@ -323,8 +329,10 @@ TEST(Rig, HalvingTheCvodeToleranceMovesThePaperRigMetricsLessThanOnePercent) {
     ASSERT_TRUE(a.result.complete && b.result.complete);
     const auto ma = key_metrics(a), mb = key_metrics(b);
     for (std::size_t i = 0; i < ma.size(); ++i) {
-      EXPECT_LT(std::abs(ma[i] - mb[i]), 0.01 * std::abs(ma[i]))
-          << controller << (ideal_sensors ? " (ideal sensors) " : " ") << names[i] << ": " << ma[i] << " vs " << mb[i];
+      const double bound = ideal_sensors ? 1e-5 : quantised_bound[i];
+      EXPECT_LE(std::abs(ma[i] - mb[i]), bound * std::abs(ma[i]))
+          << controller << (ideal_sensors ? " (ideal sensors) " : " (1 µm sensors) ") << names[i] << ": " << ma[i]
+          << " vs " << mb[i] << ", relative " << std::abs(ma[i] - mb[i]) / std::abs(ma[i]);
     }
   }
 }
@@ -402,6 +410,24 @@ TEST(Rig, DirectionalValveSwitchesThePairsOverItsTransitionTime) {
   }
   const RunOutput cw = run_scenario(load_scenario(scenario_path("rig-clockwise.toml")), "dobapc");
   ASSERT_TRUE(cw.result.complete) << cw.result.error;
+}
+
+// `cats linearize scenarios/paper-rig.toml --controller pid --at 5` said UNSTABLE (+2.1e-4 1/s):
+// its central differences crossed the 1 µm displacement staircase. Linearised without the
+// quantisers (linearize_scenario), the rig's PID loop has no eigenvalue in the right half-plane,
+// while the reduced model's PID instability (the 27.4 Hz oil-column mode, +0.188 1/s) is still found.
+TEST(Rig, PidLinearisationAtFiveSecondsIsNotSpuriouslyUnstableFromTheSensorStaircase) {
+  const ScenarioLinearization rig = linearize_scenario(load_scenario(scenario_path("paper-rig.toml")), "pid", 5.0, false);
+  EXPECT_TRUE(rig.quantisers_removed);
+  ASSERT_FALSE(rig.continuous.modes.empty());
+  const std::complex<double> top = rig.continuous.modes.front().eigenvalue;
+  EXPECT_FALSE(rig.continuous.unstable()) << "least stable eigenvalue " << top << " 1/s";
+  const ScenarioLinearization reduced = linearize_scenario(load_scenario(scenario_path("paper.toml")), "pid", 5.0, false);
+  EXPECT_FALSE(reduced.quantisers_removed);
+  ASSERT_TRUE(reduced.continuous.unstable());
+  const Eigenmode& oil = reduced.continuous.modes.front();
+  EXPECT_NEAR(oil.eigenvalue.real(), 0.188, 0.005);
+  EXPECT_NEAR(oil.natural_frequency_hz, 27.41, 0.05);
 }
 
 TEST(Rig, ScenarioRejectsUnknownRigKeysAndBadReliefBand) {
