@@ -1,4 +1,6 @@
-// cats compare SCENARIO [--controllers pid,dobapc] [--out DIR]
+// cats compare SCENARIO [--controllers pid,dobapc] [--out DIR] [--no-figures]
+#include <algorithm>
+#include <cmath>
 #include <iostream>
 #include <optional>
 #include <variant>
@@ -17,27 +19,28 @@ namespace {
 
 struct Options : ScenarioOptions {
   std::string controllers = "pid,dobapc";
+  bool no_figures = false;
 };
 
-// One row of the comparison: a metric shown in display units, and what section 4 reports.
+// One row of the comparison: a metric (shown in its display unit, plots.hpp), and what section 4
+// reports in that unit.
 struct Row {
   std::string label;
   std::string metric;
-  double scale;
   std::string paper;  // the paper's figure for its controller (AMESim rig), if it quotes one
 };
 
 const std::vector<Row>& rows() {
   static const std::vector<Row> r = {
-      {"max |e| (mm)", "max_abs_error_m", 1e3, "0.13 (PID > 2x)"},
-      {"max |e| after 0.3 s (mm)", "max_abs_error_after_0p3s_m", 1e3, "0.05"},
-      {"RMS e (mm)", "rms_error_m", 1e3, ""},
-      {"max |u| (V)", "max_abs_u_v", 1.0, ""},
-      {"max |s| (m/s)", "max_abs_s", 1.0, "0.04"},
-      {"max |s| after 0.3 s (m/s)", "max_abs_s_after_0p3s", 1.0, "0.01"},
-      {"max |x3 - y3| (bar)", "max_abs_z3_pa", 1e-5, "10"},
-      {"max |x3 - y3| after 0.3 s (bar)", "max_abs_z3_pa_after_0p3s", 1e-5, "5"},
-      {"max |v - v_hat| (mm/s)", "max_abs_v_tilde_mps", 1e3, "3"},
+      {"max |e|", "max_abs_error_m", "0.13 (PID > 2x)"},
+      {"max |e| after 0.3 s", "max_abs_error_after_0p3s_m", "0.05"},
+      {"RMS e", "rms_error_m", ""},
+      {"max |u|", "max_abs_u_v", ""},
+      {"max |s|", "max_abs_s", "0.04"},
+      {"max |s| after 0.3 s", "max_abs_s_after_0p3s", "0.01"},
+      {"max |x3 - y3|", "max_abs_z3_pa", "10"},
+      {"max |x3 - y3| after 0.3 s", "max_abs_z3_pa_after_0p3s", "5"},
+      {"max |v - v_hat|", "max_abs_v_tilde_mps", "3"},
   };
   return r;
 }
@@ -61,11 +64,12 @@ std::string table(const Scenario& sc, const std::vector<RunOutput>& runs, bool m
   if (paper) head.emplace_back("paper, dobapc (AMESim)");
   std::vector<std::vector<std::string>> body;
   for (const Row& row : rows()) {
-    std::vector<std::string> line = {row.label};
+    const DisplayUnit unit = display_unit(row.metric);
+    std::vector<std::string> line = {fmt::format("{} ({})", row.label, unit.name)};
     bool any = false;
     for (const RunOutput& r : runs) {
       const auto v = find_metric(r.metrics, row.metric);
-      line.push_back(v ? fmt::format("{:.4g}", *v * row.scale) : "-");
+      line.push_back(v ? fmt::format("{:.4g}", *v * unit.scale) : "-");
       any = any || v.has_value();
     }
     if (!any) continue;
@@ -113,35 +117,101 @@ std::string table(const Scenario& sc, const std::vector<RunOutput>& runs, bool m
   return out;
 }
 
-std::vector<Figure> paper_figures(const std::filesystem::path& dir, const std::vector<RunOutput>& runs) {
-  auto csv = [&dir](const std::string& c) { return dir / c / "trajectory.csv"; };
-  const std::string t = col("t_s");
-  Figure f5a{"fig5a_tracking", "Fig 5a: tracking of the torque cylinder displacement", "t (s)", "x (mm)", "", false,
-             false, {}};
-  Figure f5b{"fig5b_control_voltage", "Fig 5b: control input voltage", "t (s)", "u (V)", "", false, false, {}};
-  f5a.series.push_back({csv(runs.front().controller), t, col("xd_m", 1e3), "x_d", "lines lw 2 lc rgb 'black'"});
+// column × scale against t, for a figure.
+Series series(const RunOutput& run, const std::string& column, double scale, std::string title, std::string colour,
+              std::string style = "lines lw 1.5") {
+  const Trajectory& tr = run.result.trajectory;
+  Series s{tr.column_values("t_s"), tr.column_values(column), std::move(title), std::move(colour), std::move(style)};
+  for (double& y : s.y) y *= scale;
+  return s;
+}
+
+double max_abs(const std::vector<const RunOutput*>& runs, const std::string& column) {
+  double m = 0.0;
+  for (const RunOutput* r : runs) {
+    for (double v : r->result.trajectory.column_values(column)) {
+      if (std::isfinite(v)) m = std::max(m, std::abs(v));
+    }
+  }
+  return m;
+}
+
+Panel panel(std::string ylabel, std::string yunit, std::vector<Series> series) {
+  Panel p;
+  p.ylabel = std::move(ylabel);
+  p.yunit = std::move(yunit);
+  p.series = std::move(series);
+  return p;
+}
+
+Figure figure(std::string name, std::string title, std::vector<Panel> panels) {
+  Figure f;
+  f.name = std::move(name);
+  f.title = std::move(title);
+  f.xlabel = "t (s)";
+  f.panels = std::move(panels);
+  return f;
+}
+
+// The paper's Figs 5-7, each controller in its own colour (plots.hpp) in every figure, true values
+// in black; the errors the paper discusses (e, x3 - y3, v - v_hat) in panels of their own.
+std::vector<Figure> paper_figures(const Scenario& sc, const std::vector<RunOutput>& runs) {
+  const std::string black = "#000000";
+  const std::string truth = "lines lw 2.5";
+  const std::string dashed = "lines lw 1.5 dt (6,3)";
+  std::vector<const RunOutput*> all;
+  for (const RunOutput& r : runs) all.push_back(&r);
+  auto title = [&sc](std::string_view what) { return fmt::format("{}: {}", sc.name, what); };
+
+  const DisplayUnit mm = display_unit("x_m");
+  const DisplayUnit e_unit = engineering_unit("m", max_abs(all, "error_m"));
+  Figure f5a = figure("fig5a_tracking", title("Fig 5a, tracking of the torque cylinder displacement"),
+                      {panel("x", mm.name, {series(runs.front(), "xd_m", mm.scale, "x_d", black, truth)}),
+                       panel("e = x - x_d", e_unit.name, {})});
+  Figure f5b = figure("fig5b_control_voltage", title("Fig 5b, control input voltage"),
+                      {panel("u", display_unit("u_v").name, {})});
   for (const RunOutput& r : runs) {
-    f5a.series.push_back({csv(r.controller), t, col("x_m", 1e3), r.controller});
-    f5b.series.push_back({csv(r.controller), t, col("u_v"), r.controller});
+    const std::string c = controller_colour(r.controller);
+    f5a.panels[0].series.push_back(series(r, "x_m", mm.scale, r.controller, c));
+    f5a.panels[1].series.push_back(series(r, "error_m", e_unit.scale, r.controller, c));
+    f5b.panels[0].series.push_back(series(r, "u_v", display_unit("u_v").scale, r.controller, c));
   }
   std::vector<Figure> figs = {f5a, f5b};
   const auto dob = std::find_if(runs.begin(), runs.end(), [](const RunOutput& r) { return r.controller == "dobapc"; });
-  if (dob != runs.end()) {
-    const auto d = csv("dobapc");
-    figs.push_back({"fig6a_sliding_surface", "Fig 6a: sliding surface s (dobapc)", "t (s)", "s (m/s)", "", false,
-                    false, {{d, t, col("s"), "s"}}});
-    figs.push_back({"fig6b_pressure", "Fig 6b: active chamber pressure x3 and virtual command y3 (dobapc)", "t (s)",
-                    "pressure (bar)", "", false, false,
-                    {{d, t, col("p1_pa", 1e-5), "x3 = P1"}, {d, t, col("y3_pa", 1e-5), "y3", "lines dt 2 lw 1.5"}}});
-    figs.push_back({"fig7a_velocity", "Fig 7a: velocity and its observer estimate (dobapc)", "t (s)", "v (mm/s)", "",
-                    false, false,
-                    {{d, t, col("v_mps", 1e3), "v"}, {d, t, col("v_hat_mps", 1e3), "v̂ (observer)", "lines dt 2 lw 1.5"}}});
-    figs.push_back({"fig7b_estimates", "Fig 7b: torque estimate beside the true load torque, and B̂ (dobapc)",
-                    "t (s)", "torque (N·m)", "B̂ (N·m·s)", false, false,
-                    {{d, t, col("load_torque_nm"), "T (true)", "lines lw 2 lc rgb 'black'"},
-                     {d, t, col("t_hat_nm"), "T̂"},
-                     {d, t, col("b_hat"), "B̂ (right axis)", "lines dt 2 lw 1.5", true}}});
-  }
+  if (dob == runs.end()) return figs;
+  const RunOutput& d = *dob;
+  const std::string c = controller_colour(d.controller);
+
+  figs.push_back(figure("fig6a_sliding_surface", title("Fig 6a, sliding surface s (dobapc)"),
+                        {panel("s", display_unit("s").name, {series(d, "s", display_unit("s").scale, "s", c)})}));
+
+  // Pressures: the axis never goes beyond [Pt, Ps] plus 5 % (a spike is marked, not autoscaled).
+  const DisplayUnit bar = display_unit("p1_pa");
+  const double pt = sc.reduced.tank_pressure_pa * bar.scale, ps = sc.reduced.supply_pressure_pa * bar.scale;
+  const double margin = 0.05 * (ps - pt);
+  Panel pressure = panel("pressure", bar.name,
+                         {series(d, "p1_pa", bar.scale, "x3 = P1", black, truth),
+                          series(d, "y3_pa", bar.scale, "y3", c, dashed)});
+  pressure.ylimits = std::array{pt - margin, ps + margin};
+  Panel z3 = panel("x3 - y3", bar.name, {series(d, "z3_pa", bar.scale, "x3 - y3", c)});
+  z3.ylimits = std::array{-(ps - pt) - margin, (ps - pt) + margin};
+  figs.push_back(figure("fig6b_pressure", title("Fig 6b, active chamber pressure x3 and virtual command y3 (dobapc)"),
+                        {pressure, z3}));
+
+  const DisplayUnit mms = display_unit("v_mps");
+  figs.push_back(figure("fig7a_velocity", title("Fig 7a, velocity and its observer estimate (dobapc)"),
+                        {panel("v", mms.name,
+                               {series(d, "v_mps", mms.scale, "v", black, truth),
+                                series(d, "v_hat_mps", mms.scale, "v_hat (observer)", c, dashed)}),
+                         panel("v - v_hat", mms.name, {series(d, "v_tilde_mps", mms.scale, "v - v_hat", c)})}));
+
+  const DisplayUnit torque = engineering_unit("N·m", max_abs({&d}, "load_torque_nm"));
+  const DisplayUnit b = engineering_unit("N·m·s", max_abs({&d}, "b_hat"));
+  figs.push_back(figure("fig7b_estimates", title("Fig 7b, torque estimate T_hat beside the true load torque, and B_hat (dobapc)"),
+                        {panel("torque", torque.name,
+                               {series(d, "load_torque_nm", torque.scale, "T (true)", black, truth),
+                                series(d, "t_hat_nm", torque.scale, "T_hat", c, dashed)}),
+                         panel("B_hat", b.name, {series(d, "b_hat", b.scale, "B_hat", c)})}));
   return figs;
 }
 
@@ -162,14 +232,21 @@ void cmd_compare(const Options& o) {
                            sc.sim.mode == ControlMode::sampled ? "sampled" : "continuous", sc.sim.duration_s, text);
   write_file_atomic(dir / "comparison.txt", text);
   write_file_atomic(dir / "comparison.md", table(sc, runs, true));
-  std::string why;
-  if (draw_figures(dir / "figures", paper_figures(dir, runs), why)) {
-    std::cout << fmt::format("\nfigures (PNG, SVG) in {}\n", (dir / "figures").string());
-  } else {
-    std::cerr << "cats: figures not drawn: " << why << '\n';
+  bool figures_failed = false;
+  if (!o.no_figures) {
+    const FigureReport fig = draw_figures(dir / "figures", paper_figures(sc, runs));
+    if (fig.status == FigureStatus::drawn) {
+      std::cout << fmt::format("\nfigures (PNG, SVG) in {}\n", (dir / "figures").string());
+    } else if (fig.status == FigureStatus::no_gnuplot) {
+      std::cerr << "cats: warning: figures not drawn: " << fig.message << '\n';
+    } else {
+      std::cerr << "cats: error: figures failed: " << fig.message << '\n';
+      figures_failed = true;
+    }
   }
   std::cout << fmt::format("results in {}\n", dir.string());
   if (!all_ok) exit_status() = kExitDiverged;
+  if (figures_failed) exit_status() = kExitFailure;
 }
 
 }  // namespace
@@ -183,6 +260,7 @@ void register_compare(CLI::App& app) {
   add_scenario_options(cmd, o);
   cmd->add_option("--controllers", o.controllers, "Comma-separated controllers (default pid,dobapc)");
   cmd->add_option("--out", o.out, "Output folder (default results/<scenario name>)");
+  cmd->add_flag("--no-figures", o.no_figures, "Write the runs and the table only: no gnuplot figures");
   cmd->callback([] { guarded([] { cmd_compare(o); }); });
 }
 

@@ -1,5 +1,5 @@
 // cats sweep SCENARIO --set KEY=V1,V2,… [--set …] [--controllers pid,dobapc] [--seeds N] [--jobs N]
-//            [--metric NAME] [--threshold VALUE] [--out DIR]
+//            [--metric NAME] [--threshold VALUE] [--out DIR] [--max-runs N] [--allow-failures] [--no-figures]
 #include <cmath>
 #include <cstdlib>
 #include <iostream>
@@ -29,6 +29,9 @@ struct Options {
   std::string metric = "max_abs_error_after_0p3s_m";
   std::optional<double> threshold;
   std::string out;
+  std::uint64_t max_runs = kDefaultMaxRuns;
+  bool allow_failures = false;
+  bool no_figures = false;
 };
 
 
@@ -42,11 +45,14 @@ std::optional<double> as_number(const std::string& v) {
   return std::nullopt;
 }
 
-// sweep_plot.dat and sweep.gp: the metric against the first swept key, one curve per controller
-// (and per combination of the other swept keys), the worst (largest) value over the seeds;
-// incomplete runs are left out. Log axes when all values are positive and span a decade or more.
-void write_plot(const std::filesystem::path& dir, const SweepSpec& spec, const std::vector<SweepRow>& rows,
-                const Options& o) {
+// summary.md (also printed) and the plot (sweep.png, .svg, with sweep.gp and sweep.dat): the
+// metric, in its display unit (plots.hpp), against the first key with several values; one curve
+// per controller × other swept values, the worst value over the seeds. A point where any seed
+// failed is "failed" in the table and a cross at the bottom of the plot. A controller the x key
+// does not apply to is one value whatever x: a flat dotted line. Log axes when all values are
+// positive and span a decade or more. Returns the plot's status.
+FigureReport write_plot(const std::filesystem::path& dir, const SweepSpec& spec, const std::vector<SweepRow>& rows,
+                        const Options& o) {
   // The first swept key with more than one value (a single-valued --set is a plain override).
   std::size_t x_index = 0;
   while (x_index + 1 < spec.axes.size() && spec.axes[x_index].values.size() < 2) ++x_index;
@@ -61,98 +67,155 @@ void write_plot(const std::filesystem::path& dir, const SweepSpec& spec, const s
   if (!numeric) {
     for (std::size_t i = 0; i < xs.size(); ++i) xs[i] = static_cast<double>(i);
   }
-  // curve label → (x index → worst value)
-  std::map<std::string, std::map<std::size_t, double>> curves;
-  std::map<std::string, std::set<std::size_t>> failed;  // a point with any failed seed
-  std::vector<std::string> order;
+  const DisplayUnit unit = display_unit(o.metric);
+
+  struct Curve {
+    std::string label;
+    std::string controller;
+    std::string others;  // the other swept values, "key=value …"
+    bool flat = false;   // the x key does not apply to this controller
+    std::map<std::size_t, double> worst;  // x index → worst value (display unit)
+    std::set<std::size_t> failed;         // x index with a failed seed
+  };
+  std::vector<Curve> curves;
   for (const SweepRow& row : rows) {
-    std::string label = row.controller;
+    std::string others;
     for (std::size_t a = 0; a < spec.axes.size(); ++a) {
-      if (a != x_index && spec.axes[a].values.size() > 1) label += fmt::format(" {}={}", spec.axes[a].key, row.values[a]);
+      if (a != x_index && spec.axes[a].values.size() > 1 && !row.values[a].empty()) {
+        others += fmt::format("{}{}={}", others.empty() ? "" : " ", spec.axes[a].key, row.values[a]);
+      }
     }
-    const std::size_t xi = static_cast<std::size_t>(
-        std::find(xaxis.values.begin(), xaxis.values.end(), row.values[x_index]) - xaxis.values.begin());
-    if (std::find(order.begin(), order.end(), label) == order.end()) order.push_back(label);
+    const bool flat = row.values[x_index].empty();
+    std::string label = row.controller + (others.empty() ? "" : " " + others);
+    if (flat) label += fmt::format(" (any {})", xaxis.key);
+    auto c = std::find_if(curves.begin(), curves.end(), [&](const Curve& k) { return k.label == label; });
+    if (c == curves.end()) {
+      curves.push_back({label, row.controller, others, flat, {}, {}});
+      c = curves.end() - 1;
+    }
     const auto it = std::find_if(row.metrics.begin(), row.metrics.end(), [&](const auto& kv) { return kv.first == o.metric; });
-    if (!row.complete || it == row.metrics.end()) {
-      failed[label].insert(xi);
-      continue;
+    const std::size_t first = flat ? 0 : static_cast<std::size_t>(std::find(xaxis.values.begin(), xaxis.values.end(),
+                                                                            row.values[x_index]) - xaxis.values.begin());
+    const std::size_t last = flat ? xaxis.values.size() : first + 1;
+    for (std::size_t xi = first; xi < last; ++xi) {
+      if (!row.complete || it == row.metrics.end()) {
+        c->failed.insert(xi);
+        continue;
+      }
+      const double v = it->second * unit.scale;
+      c->worst[xi] = c->worst.count(xi) ? std::max(c->worst[xi], v) : v;
     }
-    auto& c = curves[label];
-    c[xi] = c.count(xi) ? std::max(c[xi], it->second) : it->second;
   }
-  for (const auto& [label, points] : failed) {
-    for (std::size_t xi : points) curves[label].erase(xi);
+  for (Curve& c : curves) {
+    for (std::size_t xi : c.failed) c.worst.erase(xi);
   }
+  const std::string ylabel = unit.name.empty() ? o.metric : fmt::format("{} ({})", o.metric, unit.name);
+
   // summary.md: the plotted values as a table, "failed" where a run did not complete.
-  std::string md = fmt::format("{} (worst over {} seed(s)) against {}\n\n| {} |", o.metric, spec.seeds, xaxis.key, xaxis.key);
-  for (const auto& label : order) md += fmt::format(" {} |", label);
+  std::string md = fmt::format("{}, worst over {} seed(s), against {}\n\n| {} |", ylabel, spec.seeds, xaxis.key, xaxis.key);
+  for (const Curve& c : curves) md += fmt::format(" {} |", c.label);
   md += "\n|---|";
-  for (std::size_t i = 0; i < order.size(); ++i) md += "---|";
+  for (std::size_t i = 0; i < curves.size(); ++i) md += "---|";
   md += "\n";
   for (std::size_t xi = 0; xi < xaxis.values.size(); ++xi) {
     md += fmt::format("| {} |", xaxis.values[xi]);
-    for (const auto& label : order) {
-      const auto& c = curves[label];
-      md += c.count(xi) ? fmt::format(" {:.4g} |", c.at(xi)) : std::string(failed[label].count(xi) ? " failed |" : " |");
+    for (const Curve& c : curves) {
+      md += c.worst.count(xi) ? fmt::format(" {:.4g} |", c.worst.at(xi)) : std::string(c.failed.count(xi) ? " failed |" : " |");
     }
     md += "\n";
   }
   write_file_atomic(dir / "summary.md", md);
   std::cout << md;
-  std::string dat;
-  double ymin = std::numeric_limits<double>::infinity(), ymax = 0.0;
-  bool ypos = true;
-  bool any_finite = false;
-  for (const auto& label : order) {
-    if (curves[label].empty()) curves[label][0] = std::numeric_limits<double>::quiet_NaN();  // keep indices aligned
-    dat += fmt::format("# {}\n", label);
-    for (const auto& [xi, y] : curves[label]) {
-      dat += fmt::format("{} {}\n", xs[xi], y);
-      if (std::isnan(y)) continue;
-      any_finite = true;
-      ypos = ypos && y > 0.0;
+  if (o.no_figures) return {FigureStatus::drawn, ""};
+
+  // The y range: every finite value and the threshold; failed points sit on its lower border.
+  double ymin = std::numeric_limits<double>::infinity(), ymax = -ymin;
+  for (const Curve& c : curves) {
+    for (const auto& [xi, y] : c.worst) {
+      if (!std::isfinite(y)) continue;
       ymin = std::min(ymin, y);
       ymax = std::max(ymax, y);
     }
-    dat += "\n\n";
   }
-  write_file_atomic(dir / "sweep_plot.dat", dat);
+  const bool any_finite = ymax >= ymin;
+  const bool has_threshold = o.threshold.has_value();
+  const double threshold = o.threshold.value_or(0.0) * unit.scale;
+  if (has_threshold && std::isfinite(threshold)) {
+    ymin = std::min(ymin, threshold);
+    ymax = std::max(ymax, threshold);
+  }
   const double xmin = *std::min_element(xs.begin(), xs.end());
   const double xmax = *std::max_element(xs.begin(), xs.end());
-  const bool logx = numeric && xmin > 0.0 && xmax >= 10.0 * xmin;
-  const bool logy = ypos && !order.empty() && ymax >= 10.0 * ymin;
-  std::string gp = "set datafile commentschars '#'\nset datafile missing 'nan'\nset grid\nset key below\n";
-  gp += fmt::format("set xlabel {}\nset ylabel {}\n", gnuplot_quote(xaxis.key), gnuplot_quote(o.metric));
-  gp += fmt::format("set title {}\n", gnuplot_quote(fmt::format("{}: {}", spec.scenario.filename().string(), o.metric)));
-  if (logx) gp += "set logscale x\n";
-  if (logy) gp += "set logscale y\nset format y '%.0e'\n";
+  Figure fig;
+  fig.name = "sweep";
+  fig.title = fmt::format("{}: {}{}", spec.scenario.filename().string(), o.metric,
+                          any_finite ? "" : (curves.empty() ? " (no run)" : " (no finite value)"));
+  fig.xlabel = xaxis.key;
+  fig.logx = numeric && xmin > 0.0 && xmax >= 10.0 * xmin;
   if (!numeric) {
-    gp += "set xtics (";
-    for (std::size_t i = 0; i < xaxis.values.size(); ++i) gp += fmt::format("{}{} {}", i ? ", " : "", gnuplot_quote(xaxis.values[i]), i);
-    gp += ")\n";
+    for (std::size_t i = 0; i < xaxis.values.size(); ++i) fig.xtics.emplace_back(xaxis.values[i], xs[i]);
   }
-  std::string plot = "plot ";
-  for (std::size_t i = 0; i < order.size(); ++i) {
-    plot += fmt::format("{}'sweep_plot.dat' index {} using 1:2 with linespoints lw 2 title {}", i ? ", " : "", i,
-                        gnuplot_quote(order[i]));
+  Panel panel;
+  panel.ylabel = o.metric;
+  panel.yunit = unit.name;
+  panel.logy = any_finite && ymin > 0.0 && ymax >= 10.0 * ymin;
+  std::array<double, 2> range = {0.0, 1.0};
+  if (ymax >= ymin) {
+    if (panel.logy) {
+      range = {ymin / 1.6, ymax * 1.6};
+    } else {
+      const double pad = ymax > ymin ? 0.06 * (ymax - ymin) : std::max(std::abs(ymax) * 0.1, 1e-12);
+      range = {ymin - 2.0 * pad, ymax + pad};
+    }
   }
-  if (o.threshold) {
-    plot += fmt::format("{}{} with lines dt 2 lc rgb 'black' title {}", order.empty() ? "" : ", ", *o.threshold,
-                        gnuplot_quote(fmt::format("threshold {}", *o.threshold)));
+  panel.yrange = range;
+  // Colours: one per combination of the other swept values (the controller's own colour when
+  // there is one combination), a point type per controller, a dash pattern per round of the
+  // palette, so that no two curves of a plot look alike.
+  std::vector<std::string> combos;
+  for (const Curve& c : curves) {
+    if (std::find(combos.begin(), combos.end(), c.others) == combos.end()) combos.push_back(c.others);
   }
-  if (!any_finite) {
-    plot = fmt::format("set label {} at graph 0.3, 0.5\nplot [0:1] NaN notitle",
-                       gnuplot_quote(order.empty() ? "no complete run" : "no finite value of " + o.metric));
-    gp += "unset logscale y\n";
+  static constexpr std::array<int, 6> kPointTypes = {7, 5, 9, 13, 11, 15};
+  const auto names = controller_names();
+  for (const Curve& c : curves) {
+    const std::size_t k = static_cast<std::size_t>(std::find(combos.begin(), combos.end(), c.others) - combos.begin());
+    const std::size_t ci =
+        static_cast<std::size_t>(std::find(names.begin(), names.end(), c.controller) - names.begin());
+    const std::string colour = combos.size() == 1 ? controller_colour(c.controller) : palette_colour(k);
+    const std::size_t dash = 1 + k / kPaletteSize;
+    Series s;
+    s.title = c.label;
+    s.colour = colour;
+    s.style = c.flat ? fmt::format("lines lw 2 dt (3,3)")
+                     : fmt::format("linespoints lw 2 pt {} ps 1.3 dt {}", kPointTypes[ci % kPointTypes.size()], dash);
+    for (std::size_t xi = 0; xi < xs.size(); ++xi) {
+      s.x.push_back(xs[xi]);
+      s.y.push_back(c.worst.count(xi) ? c.worst.at(xi) : std::numeric_limits<double>::quiet_NaN());
+    }
+    panel.series.push_back(std::move(s));
+    if (!c.failed.empty()) {
+      Series f;
+      f.title = c.label + ": failed";
+      f.colour = colour;
+      f.style = "points pt 2 ps 2.2 lw 2.5";
+      for (std::size_t xi : c.failed) {
+        f.x.push_back(xs[xi]);
+        f.y.push_back(range[0]);
+      }
+      panel.series.push_back(std::move(f));
+    }
   }
-  gp += "set terminal pngcairo size 1000,650 noenhanced\nset output 'sweep.png'\n" + plot + "\n";
-  gp += "set terminal svg size 1000,650 noenhanced\nset output 'sweep.svg'\n" + plot + "\nunset output\n";
-  write_file_atomic(dir / "sweep.gp", gp);
-  std::string why;
-  if (!run_gnuplot(dir, "sweep.gp", why)) {
-    std::cerr << fmt::format("cats: warning: plot not drawn: {}; sweep.csv is complete\n", why);
+  if (has_threshold) {
+    Series t;
+    t.title = fmt::format("threshold {:.4g}{}", threshold, unit.name.empty() ? "" : " " + unit.name);
+    t.style = "lines lw 1.5 dt 2";
+    t.x = {xmin, xmax};
+    t.y = {threshold, threshold};
+    panel.series.push_back(std::move(t));
   }
+  fig.panels.push_back(std::move(panel));
+  return draw_figures(dir, {fig});
 }
 
 void cmd_sweep(const Options& o) {
@@ -162,6 +225,7 @@ void cmd_sweep(const Options& o) {
   for (const auto& s : o.sets) spec.axes.push_back(parse_sweep_axis(s));
   spec.controllers = controller_list(o.controllers);
   spec.seeds = o.seeds;
+  spec.max_runs = o.max_runs;
   validate_sweep(spec);
   {
     const Scenario base = load_scenario(spec.scenario);
@@ -189,11 +253,22 @@ void cmd_sweep(const Options& o) {
   }
   std::filesystem::create_directories(dir);
   write_file_atomic(dir / "sweep.csv", sweep_csv(spec, rows));
-  write_plot(dir, spec, rows, o);
+  const FigureReport plot = write_plot(dir, spec, rows, o);
+  if (plot.status == FigureStatus::no_gnuplot) {
+    std::cerr << fmt::format("cats: warning: plot not drawn: {}; sweep.csv is complete\n", plot.message);
+  } else if (plot.status == FigureStatus::failed) {
+    std::cerr << fmt::format("cats: error: plot failed: {}; sweep.csv is complete\n", plot.message);
+  }
   std::size_t failed = 0;
   for (const auto& r : rows) failed += r.complete ? 0 : 1;
   std::cout << fmt::format("{} runs, {} complete, {} failed; results in {}\n", rows.size(), rows.size() - failed,
                            failed, dir.string());
+  if (failed > 0 && !o.allow_failures) {
+    std::cerr << fmt::format("cats: {} of {} runs failed (their errors are in sweep.csv); exit status {} "
+                             "(--allow-failures: 0)\n", failed, rows.size(), kExitDiverged);
+    exit_status() = kExitDiverged;
+  }
+  if (plot.status == FigureStatus::failed) exit_status() = kExitFailure;
 }
 
 }  // namespace
@@ -215,6 +290,13 @@ void register_sweep(CLI::App& app) {
   cmd->add_option("--metric", o.metric, "Metric to plot (default max_abs_error_after_0p3s_m)");
   cmd->add_option("--threshold", o.threshold, "Draw this value of the metric as a dashed line (e.g. 5e-5)");
   cmd->add_option("--out", o.out, "Output folder (default: results/<scenario name>/sweep)");
+  cmd->add_option("--max-runs", o.max_runs,
+                  fmt::format("Refuse a sweep of more runs than this (default {}); a key of a controller's own "
+                              "section (pid.*, dobapc.*) counts for that controller only", kDefaultMaxRuns))
+      ->check(positive_integer());
+  cmd->add_flag("--allow-failures", o.allow_failures,
+                "Exit 0 even when runs failed (default: exit 3 if any run did not complete)");
+  cmd->add_flag("--no-figures", o.no_figures, "Write sweep.csv and summary.md only: no gnuplot plot");
   cmd->callback([] { guarded([] { cmd_sweep(o); }); });
 }
 

@@ -2,7 +2,9 @@
 
 #include <algorithm>
 #include <atomic>
+#include <limits>
 #include <mutex>
+#include <optional>
 #include <set>
 #include <thread>
 
@@ -12,24 +14,55 @@
 namespace cats {
 namespace {
 
-// The overrides of grid point `index` (mixed radix, last axis fastest).
-std::vector<std::string> grid_overrides(const SweepSpec& spec, std::size_t index, std::vector<std::string>& values) {
-  std::vector<std::string> out(spec.axes.size());
-  values.assign(spec.axes.size(), {});
-  for (std::size_t a = spec.axes.size(); a-- > 0;) {
-    const auto& axis = spec.axes[a];
-    const std::size_t i = index % axis.values.size();
-    index /= axis.values.size();
-    values[a] = axis.values[i];
-    out[a] = axis.key + "=" + axis.values[i];
+constexpr std::size_t kNotApplied = static_cast<std::size_t>(-1);
+
+// One run before it is run: the value index on every axis (kNotApplied where the key does not
+// apply to the controller), the seed index and the controller index.
+struct Plan {
+  std::vector<std::size_t> index;
+  std::size_t seed = 0;
+  std::size_t controller = 0;
+};
+
+// Grid order: first axis slowest (a key that does not apply sorts as its first value), then seed,
+// then controller, so that a sweep without controller keys keeps the plain product's order.
+bool before(const Plan& a, const Plan& b) {
+  for (std::size_t k = 0; k < a.index.size(); ++k) {
+    const std::size_t ia = a.index[k] == kNotApplied ? 0 : a.index[k];
+    const std::size_t ib = b.index[k] == kNotApplied ? 0 : b.index[k];
+    if (ia != ib) return ia < ib;
   }
-  return out;
+  if (a.seed != b.seed) return a.seed < b.seed;
+  return a.controller < b.controller;
 }
 
-std::size_t grid_size(const SweepSpec& spec) {
-  std::size_t n = 1;
-  for (const auto& axis : spec.axes) n *= axis.values.size();
-  return n;
+std::vector<Plan> plan_runs(const SweepSpec& spec) {
+  std::vector<Plan> plans;
+  plans.reserve(static_cast<std::size_t>(sweep_runs(spec)));
+  for (std::size_t c = 0; c < spec.controllers.size(); ++c) {
+    std::vector<std::size_t> index(spec.axes.size(), kNotApplied);
+    std::vector<std::size_t> applied;
+    for (std::size_t a = 0; a < spec.axes.size(); ++a) {
+      if (key_applies(spec.axes[a].key, spec.controllers[c])) {
+        applied.push_back(a);
+        index[a] = 0;
+      }
+    }
+    while (true) {
+      for (std::size_t seed = 0; seed < spec.seeds; ++seed) plans.push_back({index, seed, c});
+      // The next point of this controller's grid (mixed radix, last applied axis fastest).
+      std::size_t k = applied.size();
+      while (k > 0) {
+        const std::size_t a = applied[k - 1];
+        if (++index[a] < spec.axes[a].values.size()) break;
+        index[a] = 0;
+        --k;
+      }
+      if (k == 0) break;
+    }
+  }
+  std::stable_sort(plans.begin(), plans.end(), before);
+  return plans;
 }
 
 std::string csv_quote(const std::string& text) {
@@ -42,6 +75,46 @@ std::string csv_quote(const std::string& text) {
 }
 
 }  // namespace
+
+bool key_applies(std::string_view key, std::string_view controller) {
+  const std::string_view section = key.substr(0, key.find('.'));
+  if (section == controller) return true;
+  const auto names = controller_names();
+  return std::find(names.begin(), names.end(), section) == names.end();
+}
+
+std::uint64_t sweep_runs(const SweepSpec& spec) {
+  constexpr std::uint64_t kMax = std::numeric_limits<std::uint64_t>::max();
+  bool overflow = false;
+  auto mul = [&overflow](std::uint64_t a, std::uint64_t b) {
+    std::uint64_t r = 0;
+    overflow = overflow || __builtin_mul_overflow(a, b, &r);
+    return r;
+  };
+  std::uint64_t points = 0;  // Σ over controllers of that controller's grid points
+  std::vector<std::string> terms;
+  for (const auto& c : spec.controllers) {
+    std::uint64_t n = 1;
+    std::vector<std::string> factors;
+    for (const auto& axis : spec.axes) {
+      if (axis.values.empty()) throw ScenarioError(fmt::format("--set {}: no value", axis.key));
+      if (!key_applies(axis.key, c)) continue;
+      n = mul(n, axis.values.size());
+      if (axis.values.size() > 1) factors.push_back(std::to_string(axis.values.size()));
+    }
+    overflow = overflow || __builtin_add_overflow(points, n, &points);
+    terms.push_back(fmt::format("{} {}", factors.empty() ? "1" : fmt::format("{}", fmt::join(factors, "×")), c));
+  }
+  const std::uint64_t runs = mul(points, spec.seeds);
+  if (overflow || runs > spec.max_runs) {
+    throw ScenarioError(fmt::format(
+        "the sweep has {} runs ({} seed(s) × grid points ({})), more than the limit of {} runs; "
+        "sweep fewer values, or raise the limit with --max-runs N",
+        overflow ? fmt::format("more than {}", kMax) : std::to_string(runs), spec.seeds, fmt::join(terms, " + "),
+        spec.max_runs));
+  }
+  return runs;
+}
 
 SweepAxis parse_sweep_axis(const std::string& text) {
   const auto eq = text.find('=');
@@ -78,6 +151,9 @@ void validate_sweep(const SweepSpec& spec) {
   seen.clear();
   for (const auto& axis : spec.axes) {
     if (!seen.insert(axis.key).second) throw ScenarioError(fmt::format("--set {}: key swept twice", axis.key));
+  }
+  (void)sweep_runs(spec);  // before any value is loaded: a grid too large is refused at once
+  for (const auto& axis : spec.axes) {
     // Every value of every key alone on the base scenario: an unknown key or a malformed value
     // is refused here; a value out of range is left for its row.
     for (const auto& v : axis.values) {
@@ -103,32 +179,21 @@ std::vector<std::string> metric_names(const Scenario& scenario, const std::strin
 }
 
 std::vector<SweepRow> run_sweep(const SweepSpec& spec, unsigned jobs, const SweepProgressFn& progress) {
-  const std::size_t points = grid_size(spec);
-  const std::size_t per_point = spec.seeds * spec.controllers.size();
-  const std::size_t total = points * per_point;
+  const std::vector<Plan> plans = plan_runs(spec);  // throws for a sweep above max_runs
+  const std::size_t total = plans.size();
   std::vector<SweepRow> rows(total);
 
-  // Load each grid point once, in this thread: a rejected point fills its rows with the error.
-  // A grid point the loader rejects still gets the seeds its rows would have had.
+  // The scenario of each run is loaded by the worker that runs it (memory stays bounded by the
+  // number of threads, not the size of the grid). A rejected point fills its row with the error,
+  // and the row still gets the seed it would have had.
   const std::uint64_t base_seed = load_scenario(spec.scenario).seed;
-  std::vector<Scenario> scenarios(points);
-  std::vector<std::string> load_errors(points);
-  for (std::size_t g = 0; g < points; ++g) {
-    std::vector<std::string> values;
-    const auto overrides = grid_overrides(spec, g, values);
-    try {
-      scenarios[g] = load_scenario(spec.scenario, overrides);
-    } catch (const ScenarioError& e) {
-      load_errors[g] = e.what();
+  for (std::size_t i = 0; i < total; ++i) {
+    SweepRow& row = rows[i];
+    row.values.assign(spec.axes.size(), {});
+    for (std::size_t a = 0; a < spec.axes.size(); ++a) {
+      if (plans[i].index[a] != kNotApplied) row.values[a] = spec.axes[a].values[plans[i].index[a]];
     }
-    for (std::size_t k = 0; k < per_point; ++k) {
-      SweepRow& row = rows[g * per_point + k];
-      row.values = values;
-      row.controller = spec.controllers[k % spec.controllers.size()];
-      const std::size_t seed_index = k / spec.controllers.size();
-      row.seed = (load_errors[g].empty() ? scenarios[g].seed : base_seed) + seed_index;
-      row.error = load_errors[g];
-    }
+    row.controller = spec.controllers[plans[i].controller];
   }
 
   std::atomic<std::size_t> next{0};
@@ -137,10 +202,21 @@ std::vector<SweepRow> run_sweep(const SweepSpec& spec, unsigned jobs, const Swee
   auto worker = [&] {
     for (std::size_t i = next++; i < total; i = next++) {
       SweepRow& row = rows[i];
-      const std::size_t g = i / per_point;
-      if (load_errors[g].empty()) {
+      std::vector<std::string> overrides;
+      for (std::size_t a = 0; a < spec.axes.size(); ++a) {
+        if (plans[i].index[a] != kNotApplied) overrides.push_back(spec.axes[a].key + "=" + row.values[a]);
+      }
+      std::optional<Scenario> loaded;
+      try {
+        loaded = load_scenario(spec.scenario, overrides);
+        row.seed = loaded->seed + plans[i].seed;
+      } catch (const std::exception& e) {  // ScenarioError, or a CSV that cannot be read
+        row.seed = base_seed + plans[i].seed;
+        row.error = e.what();
+      }
+      if (loaded) {
         try {
-          Scenario sc = scenarios[g];
+          Scenario& sc = *loaded;
           sc.seed = row.seed;
           sc.sim.sampling.seed = row.seed;
           RunOutput out = run_scenario(sc, row.controller);
@@ -185,7 +261,7 @@ std::string sweep_csv(const SweepSpec& spec, const std::vector<SweepRow>& rows) 
   for (const auto& m : metrics) text += "," + m;
   text += ",wall_time_s\n";
   for (const SweepRow& row : rows) {
-    for (const auto& v : row.values) text += csv_quote(v) + ",";
+    for (const auto& v : row.values) text += (v.empty() ? std::string() : csv_quote(v)) + ",";
     text += fmt::format("{},{},{},{},", row.seed, row.controller, row.complete ? "true" : "false", csv_quote(row.error));
     if (row.ran) {
       text += fmt::format("{},{}", row.end_time_s, row.steps);

@@ -2,10 +2,16 @@
 // Parameter sweeps: one scenario over the grid of every swept key's values × seeds × controllers,
 // run in parallel. Rows come out in grid order whatever the number of threads, and every column
 // except wall_time_s is a function of (scenario, grid point, seed, controller) only.
+//
+// A key of a controller's own section (pid.*, dobapc.*: the section named after the controller)
+// is crossed with that controller's runs only; every other key is crossed with every controller.
+// So the number of runs is seeds × Σ over controllers of the product of the value counts of the
+// keys that apply to it, and it may not exceed SweepSpec::max_runs.
 #include <cstdint>
 #include <filesystem>
 #include <functional>
 #include <string>
+#include <string_view>
 #include <vector>
 
 #include "cats/run.hpp"
@@ -18,15 +24,27 @@ struct SweepAxis {
   std::vector<std::string> values;
 };
 
+// The default limit on the number of runs of one sweep (cats sweep --max-runs raises it).
+inline constexpr std::uint64_t kDefaultMaxRuns = 10000;
+
 struct SweepSpec {
   std::filesystem::path scenario;
   std::vector<SweepAxis> axes;          // the first varies slowest
   std::vector<std::string> controllers;  // run in this order at each grid point
   std::size_t seeds = 1;                 // seed = scenario.seed + i, i = 0 … seeds − 1
+  std::uint64_t max_runs = kDefaultMaxRuns;
 };
 
+// Whether swept key "section.key" is crossed with the runs of `controller`: false exactly when
+// the section is another registered controller's.
+[[nodiscard]] bool key_applies(std::string_view key, std::string_view controller);
+
+// The number of runs of the sweep. Throws ScenarioError (naming the factors) when it is above
+// spec.max_runs or does not fit in 64 bits, or when an axis has no value.
+[[nodiscard]] std::uint64_t sweep_runs(const SweepSpec& spec);
+
 struct SweepRow {
-  std::vector<std::string> values;  // one per axis
+  std::vector<std::string> values;  // one per axis; empty where the key does not apply to the controller
   std::uint64_t seed = 0;
   std::string controller;
   bool complete = false;
@@ -42,15 +60,17 @@ struct SweepRow {
 [[nodiscard]] SweepAxis parse_sweep_axis(const std::string& text);
 
 // Checks what makes the whole sweep meaningless, before anything runs: the scenario file itself,
-// every key (an unknown key is an UnknownKeyError), the controller names, seeds ≥ 1, no key
-// swept twice. A known key with a bad value is not an error here: it becomes a failed row.
+// the controller names, seeds ≥ 1, no key swept twice, the number of runs (sweep_runs, checked
+// before any value is loaded), and every key (an unknown key is an UnknownKeyError). A known key
+// with a bad value is not an error here: it becomes a failed row.
 void validate_sweep(const SweepSpec& spec);
 
 // Called from the worker threads (serialised by the sweep) after each run.
 using SweepProgressFn = std::function<void(std::size_t done, std::size_t total)>;
 
 // Runs the sweep on `jobs` threads (0: one per hardware thread). Never throws for a failing run;
-// throws ScenarioError if the base scenario itself does not load (validate_sweep first).
+// throws ScenarioError if the base scenario itself does not load or the sweep is too large
+// (validate_sweep first).
 [[nodiscard]] std::vector<SweepRow> run_sweep(const SweepSpec& spec, unsigned jobs,
                                               const SweepProgressFn& progress = {});
 
