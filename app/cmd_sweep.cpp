@@ -82,7 +82,10 @@ FigureReport write_plot(const std::filesystem::path& dir, const SweepSpec& spec,
     std::string others;
     for (std::size_t a = 0; a < spec.axes.size(); ++a) {
       if (a != x_index && spec.axes[a].values.size() > 1 && !row.values[a].empty()) {
-        others += fmt::format("{}{}={}", others.empty() ? "" : " ", spec.axes[a].key, row.values[a]);
+        // dobapc.discretisation on a dobapc curve reads "dobapc discretisation=zoh"
+        std::string_view key = spec.axes[a].key;
+        if (key.starts_with(row.controller + ".")) key.remove_prefix(row.controller.size() + 1);
+        others += fmt::format("{}{}={}", others.empty() ? "" : " ", key, row.values[a]);
       }
     }
     const bool flat = row.values[x_index].empty();
@@ -169,21 +172,20 @@ FigureReport write_plot(const std::filesystem::path& dir, const SweepSpec& spec,
     }
   }
   panel.yrange = range;
-  // Colours: one per combination of the other swept values (the controller's own colour when
-  // there is one combination), a point type per controller, a dash pattern per round of the
-  // palette, so that no two curves of a plot look alike.
-  std::vector<std::string> combos;
-  for (const Curve& c : curves) {
-    if (std::find(combos.begin(), combos.end(), c.others) == combos.end()) combos.push_back(c.others);
-  }
+  // Colours: the controller's own colour when each controller has one curve, else colour i of
+  // the palette for curve i; past the palette's size a dash pattern per round, and a point type per
+  // controller, so that no two curves of a plot look alike.
+  std::set<std::string> controllers_seen;
+  bool one_per_controller = true;
+  for (const Curve& c : curves) one_per_controller = controllers_seen.insert(c.controller).second && one_per_controller;
   static constexpr std::array<int, 6> kPointTypes = {7, 5, 9, 13, 11, 15};
   const auto names = controller_names();
-  for (const Curve& c : curves) {
-    const std::size_t k = static_cast<std::size_t>(std::find(combos.begin(), combos.end(), c.others) - combos.begin());
+  for (std::size_t k = 0; k < curves.size(); ++k) {
+    const Curve& c = curves[k];
     const std::size_t ci =
         static_cast<std::size_t>(std::find(names.begin(), names.end(), c.controller) - names.begin());
-    const std::string colour = combos.size() == 1 ? controller_colour(c.controller) : palette_colour(k);
-    const std::size_t dash = 1 + k / kPaletteSize;
+    const std::string colour = one_per_controller ? controller_colour(c.controller) : palette_colour(k);
+    const std::size_t dash = one_per_controller ? 1 : 1 + k / kPaletteSize;
     Series s;
     s.title = c.label;
     s.colour = colour;

@@ -160,14 +160,25 @@ Series decimate(const Series& s, std::size_t columns) {
 
 namespace {
 
-constexpr double kLeft = 0.105, kRight = 0.75;  // plot area, fraction of the width; the key is to its right
+constexpr double kLeft = 0.105;  // plot area's left edge, fraction of the width
+
+// The plot area's right edge: the key (legend) sits to its right, as wide as its longest entry
+// (about 8 px a character at 11 pt, plus the line sample), between 20 % and 50 % of the width.
+double right_edge(const Figure& f) {
+  std::size_t longest = 0;
+  for (const Panel& p : f.panels) {
+    for (const Series& s : p.series) longest = std::max(longest, s.title.size());
+  }
+  const double key_px = 75.0 + 8.0 * static_cast<double>(longest);
+  return std::clamp(1.0 - key_px / f.width_px, 0.5, 0.8);
+}
 constexpr int kPanelHeightPx = 320, kTitlePx = 36, kBottomPx = 66;
 
 int height_px(const Figure& f) {
   return kTitlePx + kBottomPx + static_cast<int>(f.panels.size()) * kPanelHeightPx;
 }
 
-std::size_t plot_columns(const Figure& f) { return static_cast<std::size_t>(f.width_px * (kRight - kLeft)); }
+std::size_t plot_columns(const Figure& f) { return static_cast<std::size_t>(f.width_px * (right_edge(f) - kLeft)); }
 
 void append_block(std::string& dat, const std::vector<double>& x, const std::vector<double>& y) {
   bool any = false;
@@ -250,7 +261,7 @@ PanelData panel_plot(const Figure& f, const Panel& p, std::string& dat, std::siz
         parts.push_back(fmt::format(
             "'{}.dat' index {} using 1:2 with points pt {} ps 1.2 lc rgb {} title {}", f.name, index++,
             side == 0 ? 11 : 9, gnuplot_quote(s.colour),
-            gnuplot_quote(fmt::format("{}: {} {:.3g} {}", s.title, side == 0 ? "min" : "max", worst, p.yunit))));
+            gnuplot_quote(fmt::format("{}: {} {:.5g} {}", s.title, side == 0 ? "min" : "max", worst, p.yunit))));
       }
     }
   }
@@ -261,6 +272,29 @@ PanelData panel_plot(const Figure& f, const Panel& p, std::string& dat, std::siz
 // The script of one figure: the same multiplot drawn as PNG and as SVG.
 std::string figure_script(const Figure& f, std::string& dat) {
   const int h = height_px(f);
+  const double right = right_edge(f);
+  // The x range of every point, whether or not its y is finite: a panel whose values are all NaN
+  // (a metric no run reached) still has axes, and gnuplot does not refuse to plot it.
+  std::string x_range = "set autoscale x\n";
+  {
+    double lo = std::numeric_limits<double>::infinity(), hi = -lo;
+    for (const Panel& p : f.panels) {
+      for (const Series& s : p.series) {
+        for (double x : s.x) {
+          if (std::isfinite(x) && (!f.logx || x > 0.0)) {
+            lo = std::min(lo, x);
+            hi = std::max(hi, x);
+          }
+        }
+      }
+    }
+    if (hi > lo) {
+      x_range = fmt::format("set xrange {}\n", fmt_range(lo, hi));
+    } else if (hi == lo) {
+      const double half = lo == 0.0 ? 1.0 : std::abs(lo) * 0.5;
+      x_range = fmt::format("set xrange {}\n", fmt_range(f.logx ? lo / 2.0 : lo - half, f.logx ? lo * 2.0 : lo + half));
+    }
+  }
   std::string body = fmt::format("set multiplot title {}\n", gnuplot_quote(f.title));
   std::size_t index = 0;
   const double top = 1.0 - static_cast<double>(kTitlePx) / h;
@@ -270,10 +304,10 @@ std::string figure_script(const Figure& f, std::string& dat) {
     const bool bottom = k + 1 == f.panels.size();
     const double t = top - static_cast<double>(k) * step;
     const double b = t - step + (bottom ? 0.0 : 0.012);
-    body += fmt::format("set lmargin at screen {:.4f}\nset rmargin at screen {:.4f}\n", kLeft, kRight);
+    body += fmt::format("set lmargin at screen {:.4f}\nset rmargin at screen {:.4f}\n", kLeft, right);
     body += fmt::format("set tmargin at screen {:.4f}\nset bmargin at screen {:.4f}\n", t - 0.012, b);
     body += fmt::format("set key at screen {:.4f}, {:.4f} left top Left reverse samplen 2.5 spacing 1.15\n",
-                        kRight + 0.015, t - 0.02);
+                        right + 0.015, t - 0.02);
     body += fmt::format("set ylabel {}\n", gnuplot_quote(p.yunit.empty() ? p.ylabel : p.ylabel + " (" + p.yunit + ")"));
     body += p.logy ? "set logscale y\nset format y '%g'\n" : "unset logscale y\nset format y '%g'\n";
     body += f.logx ? "set logscale x\n" : "unset logscale x\n";
@@ -285,7 +319,7 @@ std::string figure_script(const Figure& f, std::string& dat) {
     body += bottom ? fmt::format("set format x '%g'\nset xlabel {}\n", gnuplot_quote(f.xlabel))
                    : "set format x ''\nunset xlabel\n";
     const PanelData pd = panel_plot(f, p, dat, index);
-    body += pd.range + pd.plot;
+    body += x_range + pd.range + pd.plot;
   }
   body += "unset multiplot\n";
   std::string s = fmt::format("# Written by cats. Rerun in this folder with: gnuplot {}.gp\n", f.name);

@@ -9,7 +9,7 @@ CATS="${1:-build}/cats"
 SC=scenarios/paper-plc.toml
 OUT=results/paper-plc/study
 TS=1e-4,2e-4,5e-4,1e-3,2e-3,5e-3
-COMMON=(--seeds 3 --threshold 5e-5)
+COMMON=(--seeds 3 --threshold 5e-5 --allow-failures)  # failed runs are part of the study
 # Ideal sampling: no delay, ideal sensors and DAC.
 IDEAL=(--set control.delay_samples=0 --set control.dac_bits=0 --set sensors.displacement_resolution_m=0
        --set sensors.displacement_noise_m=0 --set sensors.velocity_noise_mps=0 --set sensors.pressure_adc_bits=0
@@ -44,7 +44,7 @@ run no-velocity-sensor --controllers pid,dobapc --set sensors.velocity_source=di
 echo "== dobapc-scheduled"
 mkdir -p "$OUT/dobapc-scheduled"
 {
-  echo "| Ts (s) | lambda | eta1 | eta2 | max abs error after 0.3 s (m), worst of 3 seeds |"
+  echo "| Ts (s) | lambda | eta1 | eta2 | max abs error after 0.3 s (mm), worst of 3 seeds |"
   echo "|---|---|---|---|---|"
   for ts in 1e-3 2e-3 3e-3 4e-3 5e-3 6e-3 8e-3 1e-2; do
     read -r lambda eta1 eta2 < <(awk -v t="$ts" 'function m(a,b){return a<b?a:b} BEGIN{printf "%.6g %.6g %.6g\n", m(250,0.375/t), m(120,0.15/t), m(12,0.03/t)}')

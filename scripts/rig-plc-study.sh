@@ -12,4 +12,4 @@ CATS=${CATS:-build/cats}
   --set integrator.method=dopri5 --set integrator.rel_tol=1e-9 --set integrator.abs_tol=1e-9 \
   --set control.sample_period_s=1e-4,2e-4,5e-4,1e-3,2e-3,5e-3 \
   --set dobapc.discretisation=euler,zoh --set pid.discretisation=tustin \
-  --controllers pid,dobapc --seeds 2 --threshold 5e-5 --out results/paper-rig-plc "$@"
+  --controllers pid,dobapc --seeds 2 --threshold 5e-5 --allow-failures --out results/paper-rig-plc "$@"

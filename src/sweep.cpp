@@ -110,7 +110,7 @@ std::uint64_t sweep_runs(const SweepSpec& spec) {
     throw ScenarioError(fmt::format(
         "the sweep has {} runs ({} seed(s) × grid points ({})), more than the limit of {} runs; "
         "sweep fewer values, or raise the limit with --max-runs N",
-        overflow ? fmt::format("more than {}", kMax) : std::to_string(runs), spec.seeds, fmt::join(terms, " + "),
+        overflow ? fmt::format("more than {} (2^64 - 1)", kMax) : std::to_string(runs), spec.seeds, fmt::join(terms, " + "),
         spec.max_runs));
   }
   return runs;

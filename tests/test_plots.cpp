@@ -2,9 +2,13 @@
 // bounds the output; a controller has one colour in every figure; display units; gnuplot quoting.
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <limits>
 #include <random>
 #include <set>
+#include <sstream>
+
+#include "support.hpp"
 
 #include <gtest/gtest.h>
 
@@ -76,6 +80,43 @@ TEST(Decimation, ASmallSeriesIsUnchangedAndANonFiniteValueBreaksTheLine) {
   const auto nans = std::count_if(out.y.begin(), out.y.end(), [](double y) { return std::isnan(y); });
   EXPECT_EQ(nans, 1);  // one break for the whole gap
   EXPECT_LE(out.x.size(), 4u * 101u + 4u);
+}
+
+// A 1.28e9 Pa spike (12 800 bar) on a 0-250 bar signal: the axis stays within [Pt, Ps] plus the
+// margin, the spike is a marker whose legend says how far off it goes, and the data file holds
+// what the pixels can show, not every sample.
+TEST(Figures, AClippedAxisMarksOffScalePointsAndTheDataAreThinned) {
+  test::TempDir dir;
+  Series p;
+  p.title = "y3";
+  for (int i = 0; i <= 100000; ++i) {
+    p.x.push_back(i * 1e-4);
+    p.y.push_back(120.0 + 50.0 * std::sin(i * 1e-3) + (i == 40000 ? 12800.0 : 0.0));
+  }
+  Panel panel;
+  panel.ylabel = "pressure";
+  panel.yunit = "bar";
+  panel.ylimits = std::array{-12.5, 262.5};
+  panel.series = {p};
+  Figure f;
+  f.name = "clip";
+  f.title = "t";
+  f.xlabel = "t (s)";
+  f.panels = {panel};
+  (void)draw_figures(dir.path(), {f});
+  const std::string gp = test::read_text(dir / "clip.gp");
+  const auto at = gp.find("set yrange [");
+  ASSERT_NE(at, std::string::npos) << gp;
+  double lo = 0.0, hi = 0.0;
+  ASSERT_EQ(std::sscanf(gp.c_str() + at, "set yrange [%lf:%lf]", &lo, &hi), 2) << gp.substr(at, 60);
+  EXPECT_GE(lo, -12.5);
+  EXPECT_LE(hi, 262.5);
+  EXPECT_LT(hi - lo, 300.0);
+  EXPECT_NE(gp.find("y3: max 12957 bar"), std::string::npos) << gp;
+  std::istringstream dat(test::read_text(dir / "clip.dat"));
+  std::size_t lines = 0;
+  for (std::string line; std::getline(dat, line);) ++lines;
+  EXPECT_LT(lines, 4u * 1000u);  // 960 px wide: at most 4 points per column, far below 100 001
 }
 
 TEST(Palette, AControllerHasTheSameColourInEveryFigureAndControllersDiffer) {

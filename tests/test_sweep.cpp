@@ -306,5 +306,35 @@ TEST(Sweep, AFailedRunMakesTheSweepExitThreeUnlessFailuresAreAllowed) {
   fs::remove_all(out.parent_path());
 }
 
+// Every curve of a sweep plot has its own look: no two "linespoints" series share colour and
+// dash pattern, and each controller keeps its colour from compare when it has one curve.
+TEST(Sweep, NoTwoCurvesOfASweepPlotLookAlike) {
+  if (std::string(CATS_CLI).empty()) GTEST_SKIP() << "the cats CLI is not built";
+  const fs::path out = temp_dir("palette");
+  const Outcome o = cli_output("sweep " + kPaper + " --set scenario.duration_s=0.2 --set control.mode=sampled "
+                               "--set control.sample_period_s=1e-4,2e-4 --set dobapc.discretisation=euler,zoh "
+                               "--set pid.discretisation=euler,backward_euler,tustin --set plant.damping_n_m_s=0,1 "
+                               "--out " + out.string());
+  ASSERT_EQ(o.status, 0) << o.out;
+  std::ifstream in(out / "sweep.gp");
+  std::string line;
+  std::set<std::string> looks;
+  std::size_t curves = 0;
+  while (std::getline(in, line)) {
+    if (line.starts_with("set terminal svg")) break;  // the PNG half is enough
+    for (std::size_t at = line.find("with linespoints"); at != std::string::npos;
+         at = line.find("with linespoints", at + 1)) {
+      const std::string rest = line.substr(at);
+      const std::string dash = rest.substr(rest.find(" dt "), 6);
+      const std::string colour = rest.substr(rest.find("lc rgb "), 17);
+      looks.insert(colour + dash);
+      ++curves;
+    }
+  }
+  EXPECT_EQ(curves, 2u * (3u + 2u));  // damping × (pid × 3 + dobapc × 2)
+  EXPECT_EQ(looks.size(), curves);
+  fs::remove_all(out.parent_path());
+}
+
 }  // namespace
 }  // namespace cats
