@@ -167,7 +167,14 @@ constexpr double kLeft = 0.105;  // plot area's left edge, fraction of the width
 double right_edge(const Figure& f) {
   std::size_t longest = 0;
   for (const Panel& p : f.panels) {
-    for (const Series& s : p.series) longest = std::max(longest, s.title.size());
+    for (const Series& s : p.series) {
+      longest = std::max(longest, s.title.size());
+      // An off-scale mark's entry: "<title>: max <value> <unit>" (panel_plot).
+      const bool off_scale = p.ylimits && std::any_of(s.y.begin(), s.y.end(), [&p](double y) {
+                               return std::isfinite(y) && (y < (*p.ylimits)[0] || y > (*p.ylimits)[1]);
+                             });
+      if (off_scale) longest = std::max(longest, s.title.size() + 18 + p.yunit.size());
+    }
   }
   const double key_px = 75.0 + 8.0 * static_cast<double>(longest);
   return std::clamp(1.0 - key_px / f.width_px, 0.5, 0.8);
