@@ -11,7 +11,7 @@ CATS="${1:-build}/cats"
 SC=scenarios/paper-plc.toml
 OUT=results/paper-plc/study
 TS=1e-4,2e-4,5e-4,1e-3,2e-3,5e-3
-COMMON=(--seeds 3 --threshold 5e-5)
+COMMON=(--seeds 3 --threshold 5e-5 --allow-failures)  # failed runs are part of the study
 # Ideal sampling: no delay, ideal sensors and DAC.
 IDEAL_SENSORS=(--set control.dac_bits=0 --set sensors.displacement_resolution_m=0 --set sensors.displacement_noise_m=0
                --set sensors.velocity_noise_mps=0 --set sensors.pressure_adc_bits=0 --set sensors.pressure_noise_pa=0)

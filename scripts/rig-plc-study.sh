@@ -16,5 +16,5 @@ CATS=${CATS:-build/cats}
   --set integrator.method=dopri5 --set integrator.rel_tol=1e-9 --set integrator.abs_tol=1e-9 \
   --set control.sample_period_s="${TS:-1e-4,2e-4,5e-4,1e-3,2e-3,5e-3}" \
   --set dobapc.discretisation=euler,zoh --set pid.discretisation=tustin \
-  --controllers pid,dobapc --seeds 2 --threshold 5e-5 --out "${OUT:-results/paper-rig-plc}" "$@" >/dev/null
+  --controllers pid,dobapc --seeds 2 --threshold 5e-5 --allow-failures --out "${OUT:-results/paper-rig-plc}" "$@" >/dev/null
 awk -f scripts/plc-table.awk "${OUT:-results/paper-rig-plc}/sweep.csv" | tee "${OUT:-results/paper-rig-plc}/table.md"
