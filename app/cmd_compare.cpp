@@ -1,4 +1,5 @@
 // cats compare SCENARIO [--controllers pid,dobapc] [--out DIR]
+#include <fstream>
 #include <iostream>
 #include <optional>
 #include <variant>
@@ -145,31 +146,55 @@ std::vector<Figure> paper_figures(const std::filesystem::path& dir, const std::v
   return figs;
 }
 
+// The last lines of gnuplot's messages, for an error message (the folder they are in is removed).
+std::string gnuplot_messages(const std::filesystem::path& log) {
+  std::ifstream in(log);
+  std::vector<std::string> lines;
+  for (std::string line; std::getline(in, line);) {
+    if (!line.empty()) lines.push_back(line);
+  }
+  if (lines.size() > 5) lines.erase(lines.begin(), lines.end() - 5);
+  return lines.empty() ? std::string() : fmt::format(": {}", fmt::join(lines, " | "));
+}
+
 void cmd_compare(const Options& o) {
+  install_stop_handlers();
   const Scenario sc = load_scenario(o.scenario, o.overrides);
   const std::vector<std::string> controllers = controller_list(o.controllers);
   for (const std::string& c : controllers) (void)make_controller(sc, c);  // reject unknown names first
   const std::filesystem::path dir = o.out.empty() ? std::filesystem::path("results") / sc.name : std::filesystem::path(o.out);
-  prepare_out_dir(dir);
+  OutputTransaction tx = prepare_out_dir(dir, "compare");
   std::vector<RunOutput> runs;
   bool all_ok = true;
-  for (const std::string& c : controllers) {
-    runs.push_back(run_and_write(sc, c, dir / c));
-    all_ok = all_ok && runs.back().result.complete;
-  }
-  const std::string text = table(sc, runs, false);
-  std::cout << fmt::format("{}: {} plant, {} control, {} s\n\n{}", sc.name, sc.plant_model,
-                           sc.sim.mode == ControlMode::sampled ? "sampled" : "continuous", sc.sim.duration_s, text);
-  write_file_atomic(dir / "comparison.txt", text);
-  write_file_atomic(dir / "comparison.md", table(sc, runs, true));
-  std::string why;
-  if (draw_figures(dir / "figures", paper_figures(dir, runs), why)) {
-    std::cout << fmt::format("\nfigures (PNG, SVG) in {}\n", (dir / "figures").string());
-  } else {
-    std::cerr << "cats: figures not drawn: " << why << '\n';
-  }
+  bool drawn = false;
+  tx.write([&] {
+    for (const std::string& c : controllers) {
+      if (stop_requested() != 0) break;  // interrupted: start no other run
+      runs.push_back(run_and_write(sc, c, tx.dir() / c));
+      all_ok = all_ok && runs.back().result.complete;
+    }
+    const std::string text = table(sc, runs, false);
+    std::cout << fmt::format("{}: {} plant, {} control, {} s\n\n{}", sc.name, sc.plant_model,
+                             sc.sim.mode == ControlMode::sampled ? "sampled" : "continuous", sc.sim.duration_s, text);
+    write_file(tx.dir() / "comparison.txt", text);
+    write_file(tx.dir() / "comparison.md", table(sc, runs, true));
+    if (stop_requested() != 0) {
+      std::cerr << "cats: figures not drawn: interrupted\n";
+      return;
+    }
+    std::string why;
+    drawn = draw_figures(tx.dir() / "figures", paper_figures(tx.dir(), runs), why);
+    if (!drawn && gnuplot_available()) {  // a failing gnuplot is a failed write, not a warning
+      throw std::runtime_error(fmt::format("figures not drawn, {} is left as it was: gnuplot failed{}", dir.string(),
+                                           gnuplot_messages(tx.dir() / "figures" / "gnuplot.log")));
+    }
+    if (!drawn) std::cerr << "cats: figures not drawn: " << why << '\n';
+  });
+  tx.commit();
+  for (const RunOutput& r : runs) say_if_partial(r, dir / r.controller);
+  if (drawn) std::cout << fmt::format("\nfigures (PNG, SVG) in {}\n", (dir / "figures").string());
   std::cout << fmt::format("results in {}\n", dir.string());
-  if (!all_ok) exit_status() = kExitDiverged;
+  if (!all_ok && stop_requested() == 0) exit_status() = kExitDiverged;
 }
 
 }  // namespace
@@ -182,7 +207,10 @@ void register_compare(CLI::App& app) {
       "(DIR/comparison.txt, .md) and the paper's Figs 5-7 as PNG and SVG (DIR/figures/, needs gnuplot).");
   add_scenario_options(cmd, o);
   cmd->add_option("--controllers", o.controllers, "Comma-separated controllers (default pid,dobapc)");
-  cmd->add_option("--out", o.out, "Output folder (default results/<scenario name>)");
+  cmd->add_option("--out", o.out,
+                  "Output folder (default results/<scenario name>); replaced as a whole, and only if it is empty "
+                  "or a cats result");
+  add_progress_options(cmd);
   cmd->callback([] { guarded([] { cmd_compare(o); }); });
 }
 

@@ -16,18 +16,23 @@ struct Options : ScenarioOptions {
 };
 
 void cmd_run(const Options& o) {
+  install_stop_handlers();
   const Scenario sc = load_scenario(o.scenario, o.overrides);
   const std::string controller = o.controller.empty() ? sc.controller : o.controller;
   (void)make_controller(sc, controller);  // reject an unknown name before anything is written
   const std::filesystem::path dir = o.out.empty() ? default_out(sc, controller) : std::filesystem::path(o.out);
-  prepare_out_dir(dir);
-  const RunOutput out = run_and_write(sc, controller, dir);
+  OutputTransaction tx = prepare_out_dir(dir, "run");
+  RunOutput out;
+  tx.write([&] { out = run_and_write(sc, controller, tx.dir()); });
+  tx.commit();
+  say_if_partial(out, dir);
   const bool ok = out.result.complete;
   std::cout << fmt::format("{} / {}: {} in {:.3f} s wall, {} steps\n", sc.name, controller,
-                           ok ? "complete" : "INCOMPLETE", out.result.wall_time_s, out.result.steps);
+                           ok ? "complete" : out.result.interrupted ? "INTERRUPTED" : "INCOMPLETE",
+                           out.result.wall_time_s, out.result.steps);
   for (const auto& [name, value] : out.metrics) std::cout << fmt::format("  {:<36} {:.6g}\n", name, value);
   std::cout << fmt::format("results in {}\n", dir.string());
-  if (!ok) exit_status() = kExitDiverged;
+  if (!ok && !out.result.interrupted) exit_status() = kExitDiverged;
 }
 
 }  // namespace
@@ -39,7 +44,10 @@ void register_run(CLI::App& app) {
   add_scenario_options(cmd, o);
   cmd->add_option("--controller", o.controller,
                   "Controller to run: pid or dobapc (default: [control] controller of the scenario)");
-  cmd->add_option("--out", o.out, "Output folder (default: results/<scenario name>/<controller>)");
+  cmd->add_option("--out", o.out,
+                  "Output folder (default: results/<scenario name>/<controller>); replaced as a whole, and only "
+                  "if it is empty or a cats result");
+  add_progress_options(cmd);
   cmd->callback([] { guarded([] { cmd_run(o); }); });
 }
 

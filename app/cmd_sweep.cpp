@@ -1,6 +1,7 @@
 // cats sweep SCENARIO --set KEY=V1,V2,… [--set …] [--controllers pid,dobapc] [--seeds N] [--jobs N]
 //            [--metric NAME] [--threshold VALUE] [--out DIR]
 #include <cmath>
+#include <csignal>
 #include <cstdlib>
 #include <iostream>
 #include <limits>
@@ -156,6 +157,7 @@ void write_plot(const std::filesystem::path& dir, const SweepSpec& spec, const s
 }
 
 void cmd_sweep(const Options& o) {
+  install_stop_handlers();
   SweepSpec spec;
   spec.scenario = o.scenario;
   if (o.sets.empty()) throw ScenarioError("--set KEY=V1,V2,… is required (at least one swept key)");
@@ -179,19 +181,34 @@ void cmd_sweep(const Options& o) {
   }
   const Scenario base = load_scenario(spec.scenario);
   const std::filesystem::path dir = o.out.empty() ? default_out(base, "sweep") : std::filesystem::path(o.out);
+  OutputTransaction tx = prepare_out_dir(dir, "sweep");
 
   std::vector<SweepRow> rows;
   {
-    Progress bar(fmt::format("sweep {}", base.name));
+    Progress bar(fmt::format("sweep {}", base.name), 0.0, "runs");
     rows = run_sweep(spec, o.jobs, [&bar](std::size_t done, std::size_t total) {
+      bar.set_total(static_cast<double>(total));
       bar(static_cast<double>(done) / static_cast<double>(total));
     });
   }
-  std::filesystem::create_directories(dir);
-  write_file_atomic(dir / "sweep.csv", sweep_csv(spec, rows));
-  write_plot(dir, spec, rows, o);
   std::size_t failed = 0;
   for (const auto& r : rows) failed += r.complete ? 0 : 1;
+  std::string csv = sweep_csv(spec, rows);
+  const int stop = stop_requested();
+  if (stop != 0) {  // a signal: the runs still going stopped, and those not started ran no further than t = 0
+    csv += fmt::format("# incomplete: interrupted by {}; {} of {} runs complete\n",
+                       stop == SIGINT ? "SIGINT" : stop == SIGTERM ? "SIGTERM" : fmt::format("signal {}", stop),
+                       rows.size() - failed, rows.size());
+  }
+  tx.write([&] {
+    write_file(tx.dir() / "sweep.csv", csv);
+    if (stop == 0) {
+      write_plot(tx.dir(), spec, rows, o);
+    } else {
+      std::cerr << "cats: plot not drawn: interrupted; sweep.csv is marked incomplete\n";
+    }
+  });
+  tx.commit();
   std::cout << fmt::format("{} runs, {} complete, {} failed; results in {}\n", rows.size(), rows.size() - failed,
                            failed, dir.string());
 }
@@ -214,7 +231,10 @@ void register_sweep(CLI::App& app) {
   cmd->add_option("--jobs", o.jobs, "Worker threads (default: one per hardware thread)")->check(positive_integer());
   cmd->add_option("--metric", o.metric, "Metric to plot (default max_abs_error_after_0p3s_m)");
   cmd->add_option("--threshold", o.threshold, "Draw this value of the metric as a dashed line (e.g. 5e-5)");
-  cmd->add_option("--out", o.out, "Output folder (default: results/<scenario name>/sweep)");
+  cmd->add_option("--out", o.out,
+                  "Output folder (default: results/<scenario name>/sweep); replaced as a whole, and only if it is "
+                  "empty or a cats result");
+  add_progress_options(cmd);
   cmd->callback([] { guarded([] { cmd_sweep(o); }); });
 }
 

@@ -6,16 +6,20 @@
 
 #include <CLI/CLI.hpp>
 
+#include "cats/io/output.hpp"
 #include "cats/run.hpp"
 #include "cats/scenario/scenario.hpp"
 
 namespace cats::cli {
 
 // Exit codes: 0 success, 2 invalid input (nothing written), 3 the simulation diverged (partial
-// results written and marked incomplete), 4 other failure.
+// results written and marked incomplete), 4 other failure (e.g. a write failed: the previous
+// result is left as it was), 128 + the signal when stopped by SIGINT (130) or SIGTERM (143)
+// (partial results written and marked incomplete).
 inline constexpr int kExitInvalidInput = 2;
 inline constexpr int kExitDiverged = 3;
 inline constexpr int kExitFailure = 4;
+inline constexpr int kExitSignalBase = 128;
 
 void register_run(CLI::App& app);
 void register_compare(CLI::App& app);
@@ -43,13 +47,29 @@ void add_scenario_options(CLI::App* cmd, ScenarioOptions& o);
 // A CLI11 check: an integer >= 1.
 [[nodiscard]] CLI::Validator positive_integer();
 
-// Creates the output folder; throws ScenarioError (exit 2) if it cannot be made.
-void prepare_out_dir(const std::filesystem::path& dir);
+// The status main() returns: exit_status(), or 128 + the signal when a SIGINT or SIGTERM
+// stopped the command (unless the input was invalid or a write failed).
+[[nodiscard]] int final_exit_status();
 
-// Runs one controller with a progress bar, writes dir/trajectory.csv and dir/metrics.json, and
-// says on stderr when the run stopped early (its files are then marked incomplete).
+// SIGINT and SIGTERM ask running simulations to stop (cats::request_stop) so that the command
+// writes what it has, marked incomplete; a second signal of the same kind ends the process.
+void install_stop_handlers();
+
+// --progress and --progress-interval (progress.hpp).
+void add_progress_options(CLI::App* cmd);
+
+// Begins writing the result folder dir as a whole (cats/io/output.hpp): refuses, with
+// ScenarioError (exit 2), a dir that is a file, a folder that is not a cats result, or one whose
+// parent cannot be made. Call it before any work.
+[[nodiscard]] OutputTransaction prepare_out_dir(const std::filesystem::path& dir, std::string_view kind);
+
+// Runs one controller with progress on stderr, writes dir/trajectory.csv and dir/metrics.json,
+// and says on stderr when the run stopped early (its files are then marked incomplete).
 [[nodiscard]] RunOutput run_and_write(const Scenario& sc, const std::string& controller,
                                       const std::filesystem::path& dir);
+
+// "cats: partial results (to t = … s) in DIR, marked incomplete" when out did not complete.
+void say_if_partial(const RunOutput& out, const std::filesystem::path& dir);
 
 // results/<scenario name>/<leaf>
 [[nodiscard]] std::filesystem::path default_out(const Scenario& sc, const std::string& leaf);

@@ -1,4 +1,7 @@
 #include <algorithm>
+#include <cerrno>
+#include <cmath>
+#include <csignal>
 #include <iostream>
 
 #include <fmt/format.h>
@@ -67,28 +70,78 @@ CLI::Validator positive_integer() {
       "INT>=1");
 }
 
-void prepare_out_dir(const std::filesystem::path& dir) {
-  std::error_code ec;
-  std::filesystem::create_directories(dir, ec);
-  if (ec || !std::filesystem::is_directory(dir)) {
-    throw ScenarioError(fmt::format("--out {}: cannot create the folder ({})", dir.string(),
-                                    ec ? ec.message() : "a file of that name exists"));
+int final_exit_status() {
+  const int status = exit_status();
+  const int signal = stop_requested();
+  if (signal != 0 && status != kExitInvalidInput && status != kExitFailure) return kExitSignalBase + signal;
+  return status;
+}
+
+namespace {
+extern "C" void on_stop_signal(int signal) { request_stop(signal); }
+}  // namespace
+
+void install_stop_handlers() {
+  for (int signal : {SIGINT, SIGTERM}) {
+    struct sigaction old {};
+    if (sigaction(signal, nullptr, &old) == 0 && old.sa_handler == SIG_IGN) continue;  // e.g. a background job
+    struct sigaction sa {};
+    sa.sa_handler = on_stop_signal;
+    sigemptyset(&sa.sa_mask);
+    sa.sa_flags = SA_RESTART | SA_RESETHAND;  // the second signal ends the process at once
+    sigaction(signal, &sa, nullptr);
+  }
+}
+
+void add_progress_options(CLI::App* cmd) {
+  ProgressSettings& s = progress_settings();
+  cmd->add_flag("--progress", s.lines,
+                "Progress lines on stderr (cats: progress … t=…/… s …% elapsed … eta …) also on a terminal; "
+                "off a terminal they are always printed");
+  cmd->add_option("--progress-interval", s.interval_s, "Seconds between progress lines (default 5; 0: none)")
+      ->envname("CATS_PROGRESS_INTERVAL_S")
+      ->check(CLI::Validator(
+          [](std::string& text) -> std::string {
+            std::size_t used = 0;
+            double v = -1.0;
+            try {
+              v = std::stod(text, &used);
+            } catch (const std::exception&) {
+              used = 0;
+            }
+            if (used != text.size() || !std::isfinite(v) || v < 0.0) return "expected seconds >= 0, got '" + text + "'";
+            return {};
+          },
+          "SECONDS>=0"));
+}
+
+OutputTransaction prepare_out_dir(const std::filesystem::path& dir, std::string_view kind) {
+  try {
+    return OutputTransaction(dir, kind);
+  } catch (const OutputError& e) {
+    const int n = e.error_number();
+    if (n == ENOSPC || n == EDQUOT || n == EIO) throw;  // the disk, not the path: exit 4
+    throw ScenarioError(fmt::format("--out {}: {}", dir.string(), e.what()));
   }
 }
 
 RunOutput run_and_write(const Scenario& sc, const std::string& controller, const std::filesystem::path& dir) {
   RunOutput out;
   {
-    Progress bar(fmt::format("{} {}", sc.name, controller));
+    Progress bar(fmt::format("{} {}", sc.name, controller), sc.sim.duration_s, "s", "t=");
     out = run_scenario(sc, controller, [&bar](double f) { bar(f); });
   }
   write_run(dir, sc, out);
   if (!out.result.complete) {
     std::cerr << fmt::format("cats: {} on {}: {}\n", controller, sc.file.string(), out.result.error);
-    std::cerr << fmt::format("cats: partial results (to t = {:.6g} s) in {}, marked incomplete\n",
-                             out.result.end_time_s, dir.string());
   }
   return out;
+}
+
+void say_if_partial(const RunOutput& out, const std::filesystem::path& dir) {
+  if (out.result.complete) return;
+  std::cerr << fmt::format("cats: partial results (to t = {:.6g} s) in {}, marked incomplete\n", out.result.end_time_s,
+                           dir.string());
 }
 
 std::filesystem::path default_out(const Scenario& sc, const std::string& leaf) {

@@ -1,7 +1,11 @@
 #include "cats/io/results.hpp"
 
-#include <fstream>
-#include <stdexcept>
+#include <unistd.h>
+
+#include <atomic>
+#include <cerrno>
+#include <cstdio>
+#include <system_error>
 
 #include <fmt/format.h>
 #include <fmt/ranges.h>
@@ -10,28 +14,45 @@
 namespace cats {
 
 void write_file_atomic(const std::filesystem::path& file, const std::string& text) {
-  const std::filesystem::path tmp = file.string() + ".tmp";
-  {
-    std::ofstream out(tmp, std::ios::binary | std::ios::trunc);
-    if (!out) throw std::runtime_error(fmt::format("{}: cannot write", tmp.string()));
-    out << text;
-    if (!out.flush()) throw std::runtime_error(fmt::format("{}: write failed", tmp.string()));
+  static std::atomic<unsigned> counter{0};
+  const std::filesystem::path tmp = fmt::format("{}.tmp-{}-{}", file.string(), ::getpid(), counter++);
+  try {
+    write_file(tmp, text);
+  } catch (...) {
+    std::error_code ec;
+    std::filesystem::remove(tmp, ec);
+    throw;
   }
-  std::filesystem::rename(tmp, file);
+  if (std::rename(tmp.c_str(), file.c_str()) != 0) {
+    const int e = errno;
+    std::error_code ec;
+    std::filesystem::remove(tmp, ec);
+    throw OutputError(file, "cannot rename into place", e);
+  }
 }
 
-void write_trajectory_csv(const std::filesystem::path& file, const Trajectory& trajectory) {
-  std::string text = fmt::format("{}\n", fmt::join(trajectory.columns, ","));
+void write_trajectory_csv(const std::filesystem::path& file, const Trajectory& trajectory, std::string_view incomplete) {
+  FileWriter out(file);
+  out.append(fmt::format("{}\n", fmt::join(trajectory.columns, ",")));
   const std::size_t cols = trajectory.columns.size();
-  text.reserve(trajectory.values.size() * 14);
+  std::string line;
   for (std::size_t r = 0; r < trajectory.rows(); ++r) {
+    line.clear();
     for (std::size_t c = 0; c < cols; ++c) {
       // Shortest representation that reads back to the same double: bit-identical reruns.
-      fmt::format_to(std::back_inserter(text), "{}{}", c ? "," : "", trajectory.at(r, c));
+      fmt::format_to(std::back_inserter(line), "{}{}", c ? "," : "", trajectory.at(r, c));
     }
-    text += '\n';
+    line += '\n';
+    out.append(line);
   }
-  write_file_atomic(file, text);
+  if (!incomplete.empty()) {
+    std::string why(incomplete);
+    for (char& ch : why) {
+      if (ch == '\n' || ch == '\r') ch = ' ';
+    }
+    out.append(fmt::format("{} {}\n", kIncompleteMarker, why));
+  }
+  out.close();
 }
 
 std::string metrics_json(const Scenario& scenario, const RunOutput& run) {
@@ -44,7 +65,10 @@ std::string metrics_json(const Scenario& scenario, const RunOutput& run) {
   const IntegratorMethod method = scenario.sim.integrator.method;
   j["integrator"] = method == IntegratorMethod::rk4 ? "rk4" : method == IntegratorMethod::cvode ? "cvode" : "dopri5";
   j["complete"] = run.result.complete;
-  if (!run.result.complete) j["error"] = run.result.error;
+  if (!run.result.complete) {
+    j["interrupted"] = run.result.interrupted;  // stopped by SIGINT / SIGTERM, not diverged
+    j["error"] = run.result.error;
+  }
   j["end_time_s"] = run.result.end_time_s;
   j["duration_s"] = scenario.sim.duration_s;
   for (const auto& [name, value] : run.metrics) j[name] = value;
@@ -54,9 +78,12 @@ std::string metrics_json(const Scenario& scenario, const RunOutput& run) {
 }
 
 void write_run(const std::filesystem::path& dir, const Scenario& scenario, const RunOutput& run) {
-  std::filesystem::create_directories(dir);
-  write_trajectory_csv(dir / "trajectory.csv", run.result.trajectory);
-  write_file_atomic(dir / "metrics.json", metrics_json(scenario, run));
+  std::error_code ec;
+  std::filesystem::create_directories(dir, ec);
+  if (ec) throw OutputError(dir, "cannot create the folder", ec.value());
+  const std::string incomplete = run.result.complete ? std::string() : run.result.error.empty() ? "stopped early" : run.result.error;
+  write_trajectory_csv(dir / "trajectory.csv", run.result.trajectory, incomplete);
+  write_file(dir / "metrics.json", metrics_json(scenario, run));
 }
 
 }  // namespace cats

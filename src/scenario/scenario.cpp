@@ -167,6 +167,10 @@ Signal load_csv_signal(const std::filesystem::path& file, const std::string& tim
   while (std::getline(in, line)) {
     ++line_no;
     if (line.find_first_not_of(" \t\r") == std::string::npos) continue;
+    if (line.rfind("# incomplete:", 0) == 0) {  // cats/io/results.hpp: a run that did not finish
+      throw ScenarioError(fmt::format("{}:{}: the file is marked incomplete ({}); expected a complete table", name,
+                                      line_no, line.substr(2)));
+    }
     const std::vector<std::string> cells = split(line);
     auto cell = [&](std::size_t c, const std::string& col) {
       if (c >= cells.size()) throw ScenarioError(fmt::format("{}:{}: missing column '{}'", name, line_no, col));
@@ -207,7 +211,8 @@ Scenario load_scenario(const std::filesystem::path& file, const std::vector<std:
   for (const std::string& o : overrides) apply_override(root, o);
 
   static const std::set<std::string, std::less<>> kSections = {"scenario", "plant",   "initial", "load",      "reference",
-                                                               "control",  "pid",     "dobapc",  "integrator", "sensors", "rig"};
+                                                               "control",  "pid",     "dobapc",  "integrator", "sensors", "rig",
+                                                               "limits"};
   for (auto&& [key, node] : root) {
     if (!kSections.count(key.str())) {
       throw UnknownKeyError(fmt::format("{}: unknown section or key '{}' (known sections: {})", detail::where(fname, &node),
@@ -219,16 +224,25 @@ Scenario load_scenario(const std::filesystem::path& file, const std::vector<std:
   sc.file = file;
   const std::filesystem::path base = file.parent_path();
 
+  Section limits = section(root, "limits", fname);
+  WorkLimits& lim = sc.sim.limits;
+  for (auto [key, value] : {std::pair{"max_output_rows", &lim.max_output_rows}, std::pair{"max_samples", &lim.max_samples},
+                            std::pair{"max_steps", &lim.max_steps}}) {
+    *value = limits.number(key, *value, Range::positive);
+    if (*value > 1e15) limits.fail(key, fmt::format("expected at most 1e15, got {:g}", *value));
+  }
+  limits.finish();
+
   Section meta = section(root, "scenario", fname);
   sc.name = meta.string("name", file.stem().string());
   sc.description = meta.string("description", "");
   sc.sim.duration_s = meta.number("duration_s", 10.0, Range::positive);
   sc.sim.output_period_s = meta.number("output_period_s", 1e-3, Range::positive);
   // Bounds on the work a scenario asks for, so that a typo (1e-300) is an error, not a hang.
-  constexpr double kMaxOutputRows = 1e7;
-  if (sc.sim.duration_s / sc.sim.output_period_s > kMaxOutputRows) {
-    meta.fail("output_period_s", fmt::format("expected at most {:g} output rows (duration_s / output_period_s), got {:.3g}",
-                                             kMaxOutputRows, sc.sim.duration_s / sc.sim.output_period_s));
+  if (sc.sim.duration_s / sc.sim.output_period_s > lim.max_output_rows) {
+    meta.fail("output_period_s", fmt::format("expected at most {:g} output rows (duration_s / output_period_s; "
+                                             "limits.max_output_rows), got {:.3g}",
+                                             lim.max_output_rows, sc.sim.duration_s / sc.sim.output_period_s));
   }
   sc.seed = static_cast<std::uint64_t>(meta.integer("seed", 1, 0, 9007199254740992LL));
   sc.sim.sampling.seed = sc.seed;
@@ -267,10 +281,10 @@ Scenario load_scenario(const std::filesystem::path& file, const std::vector<std:
   const std::string mode = control.choice("mode", "continuous", {"continuous", "sampled"});
   sc.sim.mode = mode == "sampled" ? ControlMode::sampled : ControlMode::continuous;
   sc.sim.sample_period_s = control.number("sample_period_s", 1e-3, Range::positive);
-  constexpr double kMaxSamples = 1e8;
-  if (sc.sim.mode == ControlMode::sampled && sc.sim.duration_s / sc.sim.sample_period_s > kMaxSamples) {
-    control.fail("sample_period_s", fmt::format("expected at most {:g} samples (duration_s / sample_period_s), got {:.3g}",
-                                                kMaxSamples, sc.sim.duration_s / sc.sim.sample_period_s));
+  if (sc.sim.mode == ControlMode::sampled && sc.sim.duration_s / sc.sim.sample_period_s > lim.max_samples) {
+    control.fail("sample_period_s", fmt::format("expected at most {:g} samples (duration_s / sample_period_s; "
+                                                "limits.max_samples), got {:.3g}",
+                                                lim.max_samples, sc.sim.duration_s / sc.sim.sample_period_s));
   }
   sc.sim.command_limit_v = control.number("command_limit_v", 10.0, Range::positive);
   // Sampling effects of the actuator side (docs/sampling.md); off by default.
@@ -386,14 +400,15 @@ Scenario load_scenario(const std::filesystem::path& file, const std::vector<std:
   is.rel_tol = integ.number("rel_tol", is.rel_tol, Range::positive);
   is.abs_tol = integ.number("abs_tol", is.abs_tol, Range::positive);
   is.max_step_s = integ.number("max_step_s", is.max_step_s, Range::positive);
-  constexpr double kMaxSteps = 1e9;
-  if (is.method == IntegratorMethod::rk4 && sc.sim.duration_s / is.step_s > kMaxSteps) {
-    integ.fail("step_s", fmt::format("expected at least duration_s / {:g} = {:.3g} s (at most {:g} steps), got {:.3g} s",
-                                     kMaxSteps, sc.sim.duration_s / kMaxSteps, kMaxSteps, is.step_s));
+  const double max_steps = lim.max_steps;
+  if (is.method == IntegratorMethod::rk4 && sc.sim.duration_s / is.step_s > max_steps) {
+    integ.fail("step_s", fmt::format("expected at least duration_s / {:g} = {:.3g} s (at most {:g} steps; "
+                                     "limits.max_steps), got {:.3g} s",
+                                     max_steps, sc.sim.duration_s / max_steps, max_steps, is.step_s));
   }
-  if (is.method != IntegratorMethod::rk4 && sc.sim.duration_s / is.max_step_s > kMaxSteps) {
-    integ.fail("max_step_s", fmt::format("expected at least duration_s / {:g} = {:.3g} s, got {:.3g} s", kMaxSteps,
-                                         sc.sim.duration_s / kMaxSteps, is.max_step_s));
+  if (is.method != IntegratorMethod::rk4 && sc.sim.duration_s / is.max_step_s > max_steps) {
+    integ.fail("max_step_s", fmt::format("expected at least duration_s / {:g} = {:.3g} s (limits.max_steps), got {:.3g} s",
+                                         max_steps, sc.sim.duration_s / max_steps, is.max_step_s));
   }
   integ.finish();
 

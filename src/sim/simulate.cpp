@@ -1,7 +1,9 @@
 #include "cats/sim/simulate.hpp"
 
 #include <algorithm>
+#include <atomic>
 #include <chrono>
+#include <csignal>
 #include <cmath>
 #include <limits>
 #include <stdexcept>
@@ -33,6 +35,15 @@ std::vector<double> Trajectory::column_values(std::string_view name) const {
   for (std::size_t r = 0; r < out.size(); ++r) out[r] = at(r, c);
   return out;
 }
+
+namespace {
+std::atomic<int> g_stop_signal{0};
+static_assert(std::atomic<int>::is_always_lock_free, "request_stop() must be async-signal-safe");
+}  // namespace
+
+void request_stop(int signal) noexcept { g_stop_signal.store(signal, std::memory_order_relaxed); }
+int stop_requested() noexcept { return g_stop_signal.load(std::memory_order_relaxed); }
+void clear_stop() noexcept { g_stop_signal.store(0, std::memory_order_relaxed); }
 
 namespace {
 
@@ -167,6 +178,7 @@ class Run {
 
   // Checks z after an accepted step; fills error_ when the run must stop.
   bool healthy(double t, const State& z) {
+    if (stop_requested() != 0) return interrupt(t);
     std::string_view why;
     const bool finite = std::all_of(z.begin(), z.end(), [](double v) { return std::isfinite(v); });
     if (!finite) why = "non-finite state";
@@ -184,6 +196,15 @@ class Run {
     for (std::size_t i = 0; i < z.size(); ++i) error_ += fmt::format(" {} = {:.6g}", names_[i], z[i]);
     return false;
   }
+
+  bool interrupt(double t) {
+    const int sig = stop_requested();
+    const std::string name = sig == SIGINT ? "SIGINT" : sig == SIGTERM ? "SIGTERM" : fmt::format("signal {}", sig);
+    error_ = fmt::format("interrupted by {} at t = {:.6g} s", name, t);
+    interrupted_ = true;
+    return false;
+  }
+  [[nodiscard]] bool interrupted() const { return interrupted_; }
 
   void set_names(std::vector<std::string> names) { names_ = std::move(names); }
   [[nodiscard]] const std::string& error() const { return error_; }
@@ -263,6 +284,7 @@ class Run {
   Cvode cvode_;
   double dt_ = 0.0;
   std::size_t steps_ = 0;
+  bool interrupted_ = false;
   std::string error_;
   std::vector<std::string> names_;
 };
@@ -282,6 +304,13 @@ void validate(const SimulationSettings& s) {
   if (!(s.sampling.delay_samples >= 0.0) || !std::isfinite(s.sampling.delay_samples)) {
     throw std::invalid_argument(fmt::format("delay_samples must be >= 0, got {}", s.sampling.delay_samples));
   }
+  auto within = [](double work, double limit, const char* what) {
+    if (!(work <= limit)) throw std::invalid_argument(fmt::format("{} {:.3g} exceeds the limit {:g}", what, work, limit));
+  };
+  within(s.duration_s / s.output_period_s, s.limits.max_output_rows, "output rows");
+  if (s.mode == ControlMode::sampled) within(s.duration_s / s.sample_period_s, s.limits.max_samples, "samples");
+  const bool rk4 = s.integrator.method == IntegratorMethod::rk4;
+  within(s.duration_s / (rk4 ? s.integrator.step_s : s.integrator.max_step_s), s.limits.max_steps, "steps");
 }
 
 std::vector<double> output_times(double duration, double period) {
@@ -338,6 +367,10 @@ SimulationResult simulate(const Plant& plant, const Controller& controller, cons
   std::size_t next_break = 0;
   while (next_break < breaks.size() && breaks[next_break] <= 0.0) ++next_break;
   while (ok) {
+    if (stop_requested() != 0) {
+      ok = run.interrupt(t);
+      break;
+    }
     const auto xp = loop.plant_part(z);
     const auto xc_const = loop.controller_part(z);
     const bool at_sample = sampled && static_cast<double>(next_sample) * ts <= t + eps;
@@ -399,6 +432,7 @@ SimulationResult simulate(const Plant& plant, const Controller& controller, cons
   }
 
   result.complete = ok;
+  result.interrupted = run.interrupted();
   result.error = ok ? std::string() : run.error();
   result.end_time_s = t;
   result.final_state = z;

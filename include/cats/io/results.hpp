@@ -1,22 +1,33 @@
 #pragma once
-// Result files: trajectory.csv and metrics.json. Files are written to a temporary name and
-// renamed into place, so a reader never sees half a file.
+// Result files: trajectory.csv and metrics.json. Commands write them into an OutputTransaction's
+// folder (cats/io/output.hpp), which is swapped in as a whole; every write is checked.
 #include <filesystem>
 #include <string>
+#include <string_view>
 
+#include "cats/io/output.hpp"
 #include "cats/run.hpp"
 
 namespace cats {
 
-void write_trajectory_csv(const std::filesystem::path& file, const Trajectory& trajectory);
+// The last line of a CSV that cats wrote for a run that did not finish (diverged or
+// interrupted): "# incomplete: <why>". The scenario loader refuses such a file as a table.
+inline constexpr std::string_view kIncompleteMarker = "# incomplete:";
 
-// metrics.json: scenario, controller, complete/error, every metric, wall time and step count.
+// Header, then one row per output instant; when incomplete is not empty, a last line
+// "# incomplete: <incomplete>". Throws OutputError.
+void write_trajectory_csv(const std::filesystem::path& file, const Trajectory& trajectory,
+                          std::string_view incomplete = {});
+
+// metrics.json: scenario, controller, complete/interrupted/error, every metric, wall time and
+// step count.
 [[nodiscard]] std::string metrics_json(const Scenario& scenario, const RunOutput& run);
 
-// Writes dir/trajectory.csv and dir/metrics.json, creating dir.
+// Writes dir/trajectory.csv and dir/metrics.json, creating dir. Throws OutputError.
 void write_run(const std::filesystem::path& dir, const Scenario& scenario, const RunOutput& run);
 
-// Writes text to file atomically (temporary file, then rename).
+// Writes text to file through a uniquely named temporary file and a rename, every step checked
+// and fsynced; throws OutputError. Inside an OutputTransaction's folder write_file is enough.
 void write_file_atomic(const std::filesystem::path& file, const std::string& text);
 
 }  // namespace cats

@@ -24,6 +24,14 @@ struct IntegratorSettings {
   double max_step_s = 1e-3;  // dopri5, cvode: largest step
 };
 
+// Bounds on the work one run may ask for, so that a typo (output_period_s = 1e-300) is an error
+// before anything runs, not a hang. A scenario's [limits] section raises or lowers them.
+struct WorkLimits {
+  double max_output_rows = 1e7;  // duration_s / output_period_s
+  double max_samples = 1e8;      // duration_s / sample_period_s, sampled mode
+  double max_steps = 1e9;        // duration_s / step_s (rk4) or duration_s / max_step_s (dopri5, cvode)
+};
+
 struct SimulationSettings {
   double duration_s = 10.0;
   double output_period_s = 1e-3;
@@ -32,6 +40,7 @@ struct SimulationSettings {
   double command_limit_v = 10.0;  // valve input range ±limit
   SamplingEffects sampling;       // sampled mode only: sensors, DAC, delay (all off by default)
   IntegratorSettings integrator;
+  WorkLimits limits;
 };
 
 // A table of samples: named columns, row-major values.
@@ -49,6 +58,7 @@ struct Trajectory {
 
 struct SimulationResult {
   bool complete = false;
+  bool interrupted = false;   // stopped by request_stop() (then complete is false)
   std::string error;          // why the run stopped early (empty when complete)
   double end_time_s = 0.0;    // the last time reached
   Trajectory trajectory;
@@ -60,6 +70,14 @@ struct SimulationResult {
 
 // Called at output instants with the fraction of the run done (0..1).
 using ProgressFn = std::function<void(double)>;
+
+// Stopping runs from outside, e.g. from a SIGINT or SIGTERM handler: request_stop() is
+// async-signal-safe (a lock-free atomic store). simulate() checks the request after every
+// accepted step and at every output or sample instant, and returns with interrupted = true. The
+// request stays until clear_stop(), so that every run still going (a sweep's) stops too.
+void request_stop(int signal) noexcept;
+[[nodiscard]] int stop_requested() noexcept;  // 0, or the signal given to request_stop()
+void clear_stop() noexcept;
 
 // Runs plant and controller in closed loop. Never throws for a diverging run: the result then
 // has complete = false and an error that names the time and the state. Throws
