@@ -1,5 +1,4 @@
 // cats compare SCENARIO [--controllers pid,dobapc] [--out DIR]
-#include <fstream>
 #include <iostream>
 #include <optional>
 #include <variant>
@@ -144,17 +143,6 @@ std::vector<Figure> paper_figures(const std::filesystem::path& dir, const std::v
                      {d, t, col("b_hat"), "B̂ (right axis)", "lines dt 2 lw 1.5", true}}});
   }
   return figs;
-}
-
-// The last lines of gnuplot's messages, for an error message (the folder they are in is removed).
-std::string gnuplot_messages(const std::filesystem::path& log) {
-  std::ifstream in(log);
-  std::vector<std::string> lines;
-  for (std::string line; std::getline(in, line);) {
-    if (!line.empty()) lines.push_back(line);
-  }
-  if (lines.size() > 5) lines.erase(lines.begin(), lines.end() - 5);
-  return lines.empty() ? std::string() : fmt::format(": {}", fmt::join(lines, " | "));
 }
 
 void cmd_compare(const Options& o) {

@@ -152,6 +152,8 @@ void write_plot(const std::filesystem::path& dir, const SweepSpec& spec, const s
   write_file_atomic(dir / "sweep.gp", gp);
   std::string why;
   if (!run_gnuplot(dir, "sweep.gp", why)) {
+    // A failing gnuplot is a failed write (the folder is not committed), a missing one a warning.
+    if (gnuplot_available()) throw std::runtime_error("gnuplot failed" + gnuplot_messages(dir / "gnuplot.log"));
     std::cerr << fmt::format("cats: warning: plot not drawn: {}; sweep.csv is complete\n", why);
   }
 }
@@ -203,7 +205,13 @@ void cmd_sweep(const Options& o) {
   tx.write([&] {
     write_file(tx.dir() / "sweep.csv", csv);
     if (stop == 0) {
-      write_plot(tx.dir(), spec, rows, o);
+      try {
+        write_plot(tx.dir(), spec, rows, o);
+      } catch (const OutputError&) {
+        throw;
+      } catch (const std::runtime_error& e) {
+        throw std::runtime_error(fmt::format("plot not drawn, {} is left as it was: {}", dir.string(), e.what()));
+      }
     } else {
       std::cerr << "cats: plot not drawn: interrupted; sweep.csv is marked incomplete\n";
     }

@@ -71,6 +71,10 @@ void add_progress_options(CLI::App* cmd);
 // "cats: partial results (to t = … s) in DIR, marked incomplete" when out did not complete.
 void say_if_partial(const RunOutput& out, const std::filesystem::path& dir);
 
+// ": <the last lines of log>" (gnuplot's messages, for an error message: the temporary folder
+// they are in is removed), or "" when log is empty or absent.
+[[nodiscard]] std::string gnuplot_messages(const std::filesystem::path& log);
+
 // results/<scenario name>/<leaf>
 [[nodiscard]] std::filesystem::path default_out(const Scenario& sc, const std::string& leaf);
 

@@ -2,9 +2,11 @@
 #include <cerrno>
 #include <cmath>
 #include <csignal>
+#include <fstream>
 #include <iostream>
 
 #include <fmt/format.h>
+#include <fmt/ranges.h>
 
 #include "cats/io/results.hpp"
 #include "commands.hpp"
@@ -142,6 +144,16 @@ void say_if_partial(const RunOutput& out, const std::filesystem::path& dir) {
   if (out.result.complete) return;
   std::cerr << fmt::format("cats: partial results (to t = {:.6g} s) in {}, marked incomplete\n", out.result.end_time_s,
                            dir.string());
+}
+
+std::string gnuplot_messages(const std::filesystem::path& log) {
+  std::ifstream in(log);
+  std::vector<std::string> lines;
+  for (std::string line; std::getline(in, line);) {
+    if (!line.empty()) lines.push_back(line);
+  }
+  if (lines.size() > 5) lines.erase(lines.begin(), lines.end() - 5);
+  return lines.empty() ? std::string() : fmt::format(": {}", fmt::join(lines, " | "));
 }
 
 std::filesystem::path default_out(const Scenario& sc, const std::string& leaf) {

@@ -220,7 +220,8 @@ struct Child {
 
 // Starts argv with stdout and stderr in files of dir, stdin /dev/null, SIGINT and SIGTERM at
 // their defaults (a test runner may have them ignored), no shell.
-Child spawn(const std::vector<std::string>& argv, const fs::path& dir, const std::string& tag) {
+Child spawn(const std::vector<std::string>& argv, const fs::path& dir, const std::string& tag,
+            char** env = environ) {
   Child c;
   c.out = dir / (tag + ".out");
   c.err = dir / (tag + ".err");
@@ -243,7 +244,7 @@ Child spawn(const std::vector<std::string>& argv, const fs::path& dir, const std
   std::vector<char*> args;
   for (const auto& a : argv) args.push_back(const_cast<char*>(a.c_str()));
   args.push_back(nullptr);
-  const int rc = posix_spawn(&c.pid, args[0], &fa, &attr, args.data(), environ);
+  const int rc = posix_spawn(&c.pid, args[0], &fa, &attr, args.data(), env);
   posix_spawn_file_actions_destroy(&fa);
   posix_spawnattr_destroy(&attr);
   if (rc != 0) c.pid = -1;
@@ -324,6 +325,44 @@ TEST_F(CliOutput, CompareAndSweepWriteFailuresLeaveThePreviousResult) {
   sweep2[5] = "plant.damping_n_m_s=4,5,6,7";
   EXPECT_EQ(run_with_file_limit(sweep2, 1, "sw2"), 4);
   EXPECT_THAT(test::read_text(dir_ / "sw2.err"), AllOf(HasSubstr("sweep.csv"), HasSubstr("File too large")));
+  EXPECT_EQ(snapshot(sw), sw_before);
+  for (const auto& n : names_in(dir_.path())) EXPECT_THAT(n, Not(HasSubstr("cats-"))) << "a temporary is left";
+}
+
+// A gnuplot that fails (here a stand-in first in PATH) fails the command: exit 4 with gnuplot's
+// message, the previous compare or sweep folder as it was, no temporaries. Before: compare and
+// sweep exited 0 over missing or empty figures.
+TEST_F(CliOutput, FailingGnuplotFailsCompareAndSweepAndLeavesThePreviousResult) {
+  const fs::path cmp = dir_ / "cmp";
+  const fs::path sw = dir_ / "sw";
+  const std::vector<std::string> compare = {"compare", scenario_, "--set", "scenario.duration_s=0.5", "--out", cmp.string()};
+  const std::vector<std::string> sweep = {"sweep", scenario_, "--set", "scenario.duration_s=0.5", "--set",
+                                          "plant.damping_n_m_s=0,1", "--jobs", "1", "--out", sw.string()};
+  ASSERT_EQ(run_to_end(cli(compare), dir_.path(), "c1"), 0);
+  ASSERT_EQ(run_to_end(cli(sweep), dir_.path(), "s1"), 0);
+  const auto cmp_before = snapshot(cmp);
+  const auto sw_before = snapshot(sw);
+
+  const fs::path bin = dir_ / "bin";
+  fs::create_directories(bin);
+  write_text(bin / "gnuplot", "#!/bin/sh\necho 'fake gnuplot: cannot draw' >&2\nexit 1\n");
+  fs::permissions(bin / "gnuplot", fs::perms::owner_all);
+  std::string path = "PATH=" + bin.string() + ":" + (std::getenv("PATH") ? std::getenv("PATH") : "/usr/bin:/bin");
+  std::vector<char*> env = {path.data(), nullptr};
+
+  auto changed = compare;
+  changed[3] = "scenario.duration_s=0.6";
+  EXPECT_EQ(wait_for(spawn(cli(changed), dir_.path(), "c2", env.data())), 4);
+  EXPECT_THAT(test::read_text(dir_ / "c2.err"),
+              AllOf(HasSubstr("figures not drawn"), HasSubstr("left as it was"), HasSubstr("fake gnuplot: cannot draw")));
+  EXPECT_THAT(test::read_text(dir_ / "c2.out"), Not(HasSubstr("results in")));
+  EXPECT_EQ(snapshot(cmp), cmp_before);
+
+  auto changed_sweep = sweep;
+  changed_sweep[5] = "plant.damping_n_m_s=2,3";
+  EXPECT_EQ(wait_for(spawn(cli(changed_sweep), dir_.path(), "s2", env.data())), 4);
+  EXPECT_THAT(test::read_text(dir_ / "s2.err"),
+              AllOf(HasSubstr("plot not drawn"), HasSubstr("left as it was"), HasSubstr("fake gnuplot: cannot draw")));
   EXPECT_EQ(snapshot(sw), sw_before);
   for (const auto& n : names_in(dir_.path())) EXPECT_THAT(n, Not(HasSubstr("cats-"))) << "a temporary is left";
 }
