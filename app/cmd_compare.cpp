@@ -155,15 +155,14 @@ void cmd_compare(const Options& o) {
   std::vector<RunOutput> runs;
   bool all_ok = true;
   bool drawn = false;
+  std::string text;
   tx.write([&] {
     for (const std::string& c : controllers) {
       if (stop_requested() != 0) break;  // interrupted: start no other run
       runs.push_back(run_and_write(sc, c, tx.dir() / c));
       all_ok = all_ok && runs.back().result.complete;
     }
-    const std::string text = table(sc, runs, false);
-    std::cout << fmt::format("{}: {} plant, {} control, {} s\n\n{}", sc.name, sc.plant_model,
-                             sc.sim.mode == ControlMode::sampled ? "sampled" : "continuous", sc.sim.duration_s, text);
+    text = table(sc, runs, false);
     write_file(tx.dir() / "comparison.txt", text);
     write_file(tx.dir() / "comparison.md", table(sc, runs, true));
     if (stop_requested() != 0) {
@@ -178,7 +177,9 @@ void cmd_compare(const Options& o) {
     }
     if (!drawn) std::cerr << "cats: figures not drawn: " << why << '\n';
   });
-  tx.commit();
+  tx.commit();  // the table is printed only once the folder that holds it is in place
+  std::cout << fmt::format("{}: {} plant, {} control, {} s\n\n{}", sc.name, sc.plant_model,
+                           sc.sim.mode == ControlMode::sampled ? "sampled" : "continuous", sc.sim.duration_s, text);
   for (const RunOutput& r : runs) say_if_partial(r, dir / r.controller);
   if (drawn) std::cout << fmt::format("\nfigures (PNG, SVG) in {}\n", (dir / "figures").string());
   std::cout << fmt::format("results in {}\n", dir.string());
