@@ -171,6 +171,12 @@ void cmd_compare(const Options& o) {
     }
     std::string why;
     drawn = draw_figures(tx.dir() / "figures", paper_figures(tx.dir(), runs), why);
+    if (!drawn && stop_requested() != 0) {  // the signal reached gnuplot too: no half-drawn figures
+      std::error_code ec;
+      std::filesystem::remove_all(tx.dir() / "figures", ec);
+      std::cerr << "cats: figures not drawn: interrupted\n";
+      return;
+    }
     if (!drawn && gnuplot_available()) {  // a failing gnuplot is a failed write, not a warning
       throw std::runtime_error(fmt::format("figures not drawn, {} is left as it was: gnuplot failed{}", dir.string(),
                                            gnuplot_messages(tx.dir() / "figures" / "gnuplot.log")));

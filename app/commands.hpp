@@ -55,7 +55,7 @@ void add_scenario_options(CLI::App* cmd, ScenarioOptions& o);
 // writes what it has, marked incomplete; a second signal of the same kind ends the process.
 void install_stop_handlers();
 
-// --progress and --progress-interval (progress.hpp).
+// --progress and --progress-interval-s (progress.hpp).
 void add_progress_options(CLI::App* cmd);
 
 // Begins writing the result folder dir as a whole (cats/io/output.hpp): refuses, with

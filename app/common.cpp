@@ -100,7 +100,7 @@ void add_progress_options(CLI::App* cmd) {
   cmd->add_flag("--progress", s.lines,
                 "Progress lines on stderr (cats: progress … t=…/… s …% elapsed … eta …) also on a terminal; "
                 "off a terminal they are always printed");
-  cmd->add_option("--progress-interval", s.interval_s, "Seconds between progress lines (default 5; 0: none)")
+  cmd->add_option("--progress-interval-s", s.interval_s, "Seconds between progress lines (default 5; 0: none)")
       ->envname("CATS_PROGRESS_INTERVAL_S")
       ->check(CLI::Validator(
           [](std::string& text) -> std::string {

@@ -2,7 +2,7 @@
 // Progress of a long command on stderr. On a terminal: a bar redrawn at most 10 times a second.
 // Off a terminal (a log, a batch job), or with --progress: one line every interval, e.g.
 //   cats: progress paper dobapc t=12.3/1000 s 1.2% elapsed 5.0 s eta 400 s
-// --progress-interval (or CATS_PROGRESS_INTERVAL_S) sets the interval; 0 turns the lines off.
+// --progress-interval-s (or CATS_PROGRESS_INTERVAL_S) sets the interval; 0 turns the lines off.
 #include <unistd.h>
 
 #include <chrono>
@@ -15,7 +15,7 @@ namespace cats::cli {
 
 struct ProgressSettings {
   bool lines = false;        // --progress: lines even on a terminal
-  double interval_s = 5.0;   // --progress-interval
+  double interval_s = 5.0;   // --progress-interval-s
 };
 inline ProgressSettings& progress_settings() {
   static ProgressSettings s;

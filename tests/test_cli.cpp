@@ -212,9 +212,10 @@ TEST_F(Cli, DivergingRunExitsThreeWithPartialResults) {
   EXPECT_LT(end, 10.0);
 
   const std::vector<std::string> rows = split(test::read_text(out / "trajectory.csv"), '\n');
-  ASSERT_GE(rows.size(), 2u);  // header and at least t = 0
+  ASSERT_GE(rows.size(), 3u);  // header, at least t = 0, and the marker a CSV reader sees
   EXPECT_THAT(rows[0], HasSubstr("t_s"));
-  const double last_t = std::stod(split(rows.back(), ',')[0]);
+  EXPECT_THAT(rows.back(), ::testing::StartsWith("# incomplete: diverged at t = "));
+  const double last_t = std::stod(split(rows[rows.size() - 2], ',')[0]);
   EXPECT_LE(last_t, end);  // only instants actually reached
   EXPECT_LT(last_t, 10.0);
 }

@@ -211,6 +211,18 @@ TEST(ScenarioLimits, LoweredCapRejectsAndRaisedCapAccepts) {
   EXPECT_THAT(rejects({"limits.max_rows=1"}), HasSubstr("max_rows"));
 }
 
+// simulate() itself holds a library user to the limits, not only the scenario loader.
+TEST(ScenarioLimits, SimulateRejectsWorkBeyondTheLimits) {
+  Scenario sc = load_scenario(test::paper_scenario());
+  sc.sim.limits.max_output_rows = 100;
+  EXPECT_THROW((void)run_scenario(sc, "pid"), std::invalid_argument);
+  sc.sim.limits = WorkLimits{};
+  sc.sim.limits.max_steps = 100;
+  EXPECT_THROW((void)run_scenario(sc, "pid"), std::invalid_argument);
+  sc.sim.limits = WorkLimits{};
+  EXPECT_TRUE(run_scenario(sc, "pid").result.complete);
+}
+
 // ---------------------------------------------------------------- the command
 
 struct Child {
@@ -379,7 +391,7 @@ TEST_F(CliOutput, RefusesToReplaceAFolderThatIsNotACatsResult) {
 // A run long enough to be interrupted: 1e5 s of the paper scenario (~2 min), output every 10 ms.
 std::vector<std::string> long_run(const std::string& scenario, const fs::path& out) {
   return {CATS_CLI, "run", scenario, "--set", "scenario.duration_s=100000", "--set", "scenario.output_period_s=0.01",
-          "--progress-interval", "0.05", "--out", out.string()};
+          "--progress-interval-s", "0.05", "--out", out.string()};
 }
 
 // Waits until the child's stderr shows a progress line (it is simulating), at most 60 s.
@@ -429,7 +441,7 @@ TEST_F(CliOutput, InterruptedSweepIsMarkedIncomplete) {
   const fs::path out = dir_ / "sw";
   const Child c = spawn(cli({"sweep", scenario_, "--set", "scenario.duration_s=100000", "--set",
                              "scenario.output_period_s=0.01", "--set", "plant.damping_n_m_s=0,1", "--controllers",
-                             "pid", "--jobs", "2", "--progress-interval", "0.05", "--out", out.string()}),
+                             "pid", "--jobs", "2", "--progress-interval-s", "0.05", "--out", out.string()}),
                         dir_.path(), "sw");
   ASSERT_GT(c.pid, 0);
   // A sweep's progress counts finished runs, and none finishes here: give it time to start.
@@ -445,7 +457,7 @@ TEST_F(CliOutput, InterruptedSweepIsMarkedIncomplete) {
 TEST_F(CliOutput, ProgressLinesWhenStderrIsNotATerminal) {
   const fs::path out = dir_ / "p";
   ASSERT_EQ(run_to_end(cli({"run", scenario_, "--set", "scenario.duration_s=300", "--set",
-                            "scenario.output_period_s=0.01", "--progress-interval", "0.02", "--out", out.string()}),
+                            "scenario.output_period_s=0.01", "--progress-interval-s", "0.02", "--out", out.string()}),
                        dir_.path(), "p"),
             0);
   const std::string err = test::read_text(dir_ / "p.err");
@@ -458,7 +470,7 @@ TEST_F(CliOutput, ProgressLinesWhenStderrIsNotATerminal) {
   EXPECT_THAT(err, AllOf(HasSubstr("/300 s "), HasSubstr("% elapsed "), HasSubstr(" eta ")));
   ASSERT_EQ(run_to_end(cli({"run", scenario_, "--out", out.string()}), dir_.path(), "q"), 0);
   EXPECT_EQ(test::read_text(dir_ / "q.err"), "");
-  ASSERT_EQ(run_to_end(cli({"run", scenario_, "--set", "scenario.duration_s=300", "--progress-interval", "0",
+  ASSERT_EQ(run_to_end(cli({"run", scenario_, "--set", "scenario.duration_s=300", "--progress-interval-s", "0",
                             "--out", out.string()}),
                        dir_.path(), "r"),
             0);

@@ -25,7 +25,8 @@ struct IntegratorSettings {
 };
 
 // Bounds on the work one run may ask for, so that a typo (output_period_s = 1e-300) is an error
-// before anything runs, not a hang. A scenario's [limits] section raises or lowers them.
+// before anything runs, not a hang. A scenario's [limits] section raises or lowers them;
+// simulate() rejects settings beyond them with std::invalid_argument.
 struct WorkLimits {
   double max_output_rows = 1e7;  // duration_s / output_period_s
   double max_samples = 1e8;      // duration_s / sample_period_s, sampled mode
