@@ -89,6 +89,31 @@ TEST(OutputTransaction, CommitReplacesThePreviousResultAsAWhole) {
   EXPECT_EQ(names_in(tmp.path()), std::vector<std::string>{"out"}) << "no temporary or old folder is left";
 }
 
+// A compare into results/<name> replaces the compare, not the sweep in results/<name>/sweep.
+TEST(OutputTransaction, KeepsNestedResultsOfOtherCommands) {
+  const test::TempDir tmp;
+  const fs::path target = tmp / "out";
+  fs::create_directories(target / "pid");
+  fs::create_directories(target / "sweep");
+  fs::create_directories(target / "mine");
+  write_text(target / std::string(kResultMarker), "cats compare\n");
+  write_text(target / "pid" / "metrics.json", "old pid");
+  write_text(target / "sweep" / std::string(kResultMarker), "cats sweep\n");
+  write_text(target / "sweep" / "sweep.csv", "the sweep");
+  write_text(target / "mine" / "notes.txt", "not a result");
+  OutputTransaction tx(target, "compare");
+  tx.write([&] {
+    fs::create_directories(tx.dir() / "pid");
+    write_file(tx.dir() / "pid" / "metrics.json", "new pid");
+  });
+  tx.commit();
+  const auto files = snapshot(target);
+  EXPECT_EQ(files.at("pid/metrics.json"), "new pid");
+  EXPECT_EQ(files.at("sweep/sweep.csv"), "the sweep");
+  EXPECT_EQ(files.count("mine/notes.txt"), 0U) << "a folder of the previous compare is not a result of its own";
+  EXPECT_EQ(names_in(tmp.path()), std::vector<std::string>{"out"});
+}
+
 TEST(OutputTransaction, CreatesAnAbsentTargetAndItsParents) {
   const test::TempDir tmp;
   const fs::path target = tmp / "a" / "b" / "out";

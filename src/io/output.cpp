@@ -217,13 +217,27 @@ void OutputTransaction::commit_unmapped() {
     }
   }
   committed_ = true;
+  // Results nested in the previous one by other commands (results/<name>/sweep inside a compare's
+  // results/<name>) are results of their own: carry them over unless the new result has that name.
+  bool carried_all = true;
+  for (const auto& child : fs::directory_iterator(old, ec)) {
+    const fs::path name = child.path().filename();
+    std::error_code cec;
+    const bool nested = child.is_directory(cec) && !child.is_symlink(cec) &&
+                        (fs::exists(child.path() / kResultMarker, cec) || fs::exists(child.path() / "sweep.csv", cec));
+    if (!nested || fs::exists(fs::symlink_status(target_ / name, cec))) continue;
+    if (std::rename(child.path().c_str(), (target_ / name).c_str()) != 0) carried_all = false;
+  }
   try {
+    fsync_path(target_, true);
     fsync_path(parent, true);
   } catch (const OutputError&) {
-    fs::remove_all(old, ec);
+    if (carried_all) fs::remove_all(old, ec);
     throw;
   }
-  fs::remove_all(old, ec);  // the new result is in place; a leftover here is only disk space
+  // The new result is in place; a leftover here is only disk space (or a nested result that could
+  // not be carried over, kept rather than lost).
+  if (carried_all) fs::remove_all(old, ec);
 }
 
 }  // namespace cats

@@ -87,7 +87,10 @@ class OutputTransaction {
 
   // Writes the marker, fsyncs every file and folder under dir(), swaps dir() in for the target
   // (Linux renameat2 RENAME_EXCHANGE; elsewhere the old folder is renamed aside first and put
-  // back if the second rename fails), fsyncs the parent and removes the previous result.
+  // back if the second rename fails), fsyncs the parent and removes the previous result. A folder
+  // inside the previous result that is a result of its own (it holds the marker, or a sweep.csv)
+  // and has no namesake in the new one is moved into the new one first: a compare into
+  // results/<name> keeps the sweep in results/<name>/sweep.
   // Throws OutputError; the previous result then stays where it was.
   void commit();
 
