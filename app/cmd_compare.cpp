@@ -216,38 +216,51 @@ std::vector<Figure> paper_figures(const Scenario& sc, const std::vector<RunOutpu
 }
 
 void cmd_compare(const Options& o) {
+  install_stop_handlers();
   const Scenario sc = load_scenario(o.scenario, o.overrides);
   print_warnings(sc);
   const std::vector<std::string> controllers = controller_list(o.controllers);
   for (const std::string& c : controllers) (void)make_controller(sc, c);  // reject unknown names first
   const std::filesystem::path dir = o.out.empty() ? std::filesystem::path("results") / sc.name : std::filesystem::path(o.out);
-  prepare_out_dir(dir);
+  OutputTransaction tx = prepare_out_dir(dir, "compare");
   std::vector<RunOutput> runs;
   bool all_ok = true;
-  for (const std::string& c : controllers) {
-    runs.push_back(run_and_write(sc, c, dir / c));
-    all_ok = all_ok && runs.back().result.complete;
-  }
-  const std::string text = table(sc, runs, false);
-  std::cout << fmt::format("{}: {} plant, {} control, {} s\n\n{}", sc.name, sc.plant_model,
-                           sc.sim.mode == ControlMode::sampled ? "sampled" : "continuous", sc.sim.duration_s, text);
-  write_file_atomic(dir / "comparison.txt", text);
-  write_file_atomic(dir / "comparison.md", table(sc, runs, true));
-  bool figures_failed = false;
-  if (!o.no_figures) {
-    const FigureReport fig = draw_figures(dir / "figures", paper_figures(sc, runs));
-    if (fig.status == FigureStatus::drawn) {
-      std::cout << fmt::format("\nfigures (PNG, SVG) in {}\n", (dir / "figures").string());
+  bool drawn = false;
+  std::string text;
+  tx.write([&] {
+    for (const std::string& c : controllers) {
+      if (stop_requested() != 0) break;  // interrupted: start no other run
+      runs.push_back(run_and_write(sc, c, tx.dir() / c));
+      all_ok = all_ok && runs.back().result.complete;
+    }
+    text = table(sc, runs, false);
+    write_file(tx.dir() / "comparison.txt", text);
+    write_file(tx.dir() / "comparison.md", table(sc, runs, true));
+    if (stop_requested() != 0) {
+      std::cerr << "cats: figures not drawn: interrupted\n";
+      return;
+    }
+    if (o.no_figures) return;
+    const FigureReport fig = draw_figures(tx.dir() / "figures", paper_figures(sc, runs));
+    drawn = fig.status == FigureStatus::drawn;
+    if (fig.status == FigureStatus::failed && stop_requested() != 0) {  // the signal reached gnuplot too
+      std::error_code ec;
+      std::filesystem::remove_all(tx.dir() / "figures", ec);
+      std::cerr << "cats: figures not drawn: interrupted\n";
+    } else if (fig.status == FigureStatus::failed) {  // a failing gnuplot is a failed write, not a warning
+      throw std::runtime_error(fmt::format("figures not drawn, {} is left as it was: {} (--no-figures writes the "
+                                           "data without them)", dir.string(), fig.message));
     } else if (fig.status == FigureStatus::no_gnuplot) {
       std::cerr << "cats: warning: figures not drawn: " << fig.message << '\n';
-    } else {
-      std::cerr << "cats: error: figures failed: " << fig.message << '\n';
-      figures_failed = true;
     }
-  }
+  });
+  tx.commit();  // the table is printed only once the folder that holds it is in place
+  std::cout << fmt::format("{}: {} plant, {} control, {} s\n\n{}", sc.name, sc.plant_model,
+                           sc.sim.mode == ControlMode::sampled ? "sampled" : "continuous", sc.sim.duration_s, text);
+  for (const RunOutput& r : runs) say_if_partial(r, dir / r.controller);
+  if (drawn) std::cout << fmt::format("\nfigures (PNG, SVG) in {}\n", (dir / "figures").string());
   std::cout << fmt::format("results in {}\n", dir.string());
-  if (!all_ok) exit_status() = kExitDiverged;
-  if (figures_failed) exit_status() = kExitFailure;
+  if (!all_ok && stop_requested() == 0) exit_status() = kExitDiverged;
 }
 
 }  // namespace
@@ -260,8 +273,11 @@ void register_compare(CLI::App& app) {
       "(DIR/comparison.txt, .md) and the paper's Figs 5-7 as PNG and SVG (DIR/figures/, needs gnuplot).");
   add_scenario_options(cmd, o);
   cmd->add_option("--controllers", o.controllers, "Comma-separated controllers (default pid,dobapc)");
-  cmd->add_option("--out", o.out, "Output folder (default results/<scenario name>)");
+  cmd->add_option("--out", o.out,
+                  "Output folder (default results/<scenario name>); replaced as a whole, and only if it is empty "
+                  "or a cats result");
   cmd->add_flag("--no-figures", o.no_figures, "Write the runs and the table only: no gnuplot figures");
+  add_progress_options(cmd);
   cmd->callback([] { guarded([] { cmd_compare(o); }); });
 }
 

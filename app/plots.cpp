@@ -10,10 +10,12 @@
 #include <cmath>
 #include <cstdlib>
 #include <cstring>
+#include <fstream>
 #include <limits>
 #include <thread>
 
 #include <fmt/format.h>
+#include <fmt/ranges.h>
 
 #include "cats/io/results.hpp"
 #include "cats/scenario/scenario.hpp"
@@ -363,6 +365,22 @@ pid_t spawn_gnuplot(const std::filesystem::path& gnuplot, const std::filesystem:
 
 }  // namespace
 
+namespace {
+
+// ": <the last lines of log>" (gnuplot's messages, for an error message: the temporary folder
+// they are in is removed when the command fails), or "" when log is empty or absent.
+std::string gnuplot_messages(const std::filesystem::path& log) {
+  std::ifstream in(log);
+  std::vector<std::string> lines;
+  for (std::string line; std::getline(in, line);) {
+    if (!line.empty()) lines.push_back(line);
+  }
+  if (lines.size() > 5) lines.erase(lines.begin(), lines.end() - 5);
+  return lines.empty() ? std::string() : fmt::format(": {}", fmt::join(lines, " | "));
+}
+
+}  // namespace
+
 FigureReport draw_figures(const std::filesystem::path& dir, const std::vector<Figure>& figures) {
   std::filesystem::create_directories(dir);
   std::string index = "# Written by cats. Redraw every figure in this folder with: gnuplot figures.gp\n";
@@ -389,9 +407,9 @@ FigureReport draw_figures(const std::filesystem::path& dir, const std::vector<Fi
     const Figure& f = figures[i];
     const std::filesystem::path log = dir / (f.name + ".log");
     if (!WIFEXITED(raw) || WEXITSTATUS(raw) != 0) {
-      failures.push_back(fmt::format("{}: gnuplot {} (see {})", f.name,
+      failures.push_back(fmt::format("{}: gnuplot {}{}", f.name,
                                      WIFEXITED(raw) ? fmt::format("exited with {}", WEXITSTATUS(raw)) : "was killed",
-                                     log.string()));
+                                     gnuplot_messages(log)));
       return;
     }
     for (const char* ext : {".png", ".svg"}) {
@@ -399,7 +417,7 @@ FigureReport draw_figures(const std::filesystem::path& dir, const std::vector<Fi
       const auto file = dir / (f.name + ext);
       const auto size = std::filesystem::file_size(file, ec);
       if (ec || size == 0) {
-        failures.push_back(fmt::format("{} is {} (see {})", file.string(), ec ? "missing" : "empty", log.string()));
+        failures.push_back(fmt::format("{}{} is {}{}", f.name, ext, ec ? "missing" : "empty", gnuplot_messages(log)));
         return;
       }
     }

@@ -62,8 +62,9 @@ TEST_P(CliFigures, AGnuplotThatFailsOrWritesNothingMakesCompareExitFour) {
   EXPECT_EQ(o.status, 4) << o.out;
   EXPECT_EQ(o.out.find("figures (PNG, SVG) in"), std::string::npos) << o.out;
   EXPECT_NE(o.out.find("6 of 6 figures failed"), std::string::npos) << o.out;
-  // The runs themselves are written.
-  EXPECT_TRUE(fs::exists(dir_.path() / "out" / "dobapc" / "metrics.json"));
+  // A failed figure is a failed write: the folder is not put in place (docs/scenario.md).
+  EXPECT_NE(o.out.find("left as it was"), std::string::npos) << o.out;
+  EXPECT_FALSE(fs::exists(dir_.path() / "out")) << o.out;
 }
 
 TEST_P(CliFigures, AGnuplotThatFailsOrWritesNothingMakesSweepExitFour) {
@@ -71,8 +72,9 @@ TEST_P(CliFigures, AGnuplotThatFailsOrWritesNothingMakesSweepExitFour) {
   const Outcome o = cats_with_path(bin, kSweep + " --out " + (dir_.path() / "out").string());
   EXPECT_TRUE(fs::exists(dir_.path() / "gnuplot-ran"));
   EXPECT_EQ(o.status, 4) << o.out;
-  EXPECT_NE(o.out.find("plot failed"), std::string::npos) << o.out;
-  EXPECT_TRUE(fs::exists(dir_.path() / "out" / "sweep.csv"));
+  EXPECT_NE(o.out.find("plot not drawn"), std::string::npos) << o.out;
+  EXPECT_NE(o.out.find("1 of 1 figures failed"), std::string::npos) << o.out;
+  EXPECT_FALSE(fs::exists(dir_.path() / "out")) << o.out;
 }
 
 INSTANTIATE_TEST_SUITE_P(FailingGnuplots, CliFigures,

@@ -243,6 +243,10 @@ Signal load_csv_signal(const std::filesystem::path& file, const std::string& tim
   std::vector<double> t, v;
   while (next_line(line)) {
     if (line.find_first_not_of(" \t\r") == std::string_view::npos) continue;
+    if (line.rfind("# incomplete:", 0) == 0) {  // cats/io/results.hpp: a run that did not finish
+      throw ScenarioError(fmt::format("{}:{}: the file is marked incomplete ({}); expected a complete table", name,
+                                      line_no, line.substr(2)));
+    }
     const std::vector<std::string> cells = split(line);
     auto cell = [&](std::size_t c, const std::string& col) {
       if (c >= cells.size()) {
@@ -291,7 +295,8 @@ Scenario load_scenario(const std::filesystem::path& file, const std::vector<std:
   for (const std::string& o : overrides) apply_override(root, o);
 
   static const std::set<std::string, std::less<>> kSections = {"scenario", "plant",   "initial", "load",      "reference",
-                                                               "control",  "pid",     "dobapc",  "integrator", "sensors", "rig"};
+                                                               "control",  "pid",     "dobapc",  "integrator", "sensors", "rig",
+                                                               "limits"};
   for (auto&& [key, node] : root) {
     if (!kSections.count(key.str())) {
       throw UnknownKeyError(fmt::format("{}: unknown section or key '{}' (known sections: {})", detail::where(fname, &node),
@@ -302,6 +307,14 @@ Scenario load_scenario(const std::filesystem::path& file, const std::vector<std:
   Scenario sc;
   sc.file = file;
   const std::filesystem::path base = file.parent_path();
+
+  Section limits = section(root, "limits", fname);
+  WorkLimits& lim = sc.sim.limits;
+  for (auto [key, value] : {std::pair{"max_output_rows", &lim.max_output_rows}, std::pair{"max_samples", &lim.max_samples},
+                            std::pair{"max_steps", &lim.max_steps}}) {
+    *value = limits.number(key, *value, Range::positive(1e15));
+  }
+  limits.finish();
 
   Section meta = section(root, "scenario", fname);
   if (meta.has("name")) {
@@ -316,10 +329,10 @@ Scenario load_scenario(const std::filesystem::path& file, const std::vector<std:
   sc.sim.duration_s = meta.number("duration_s", 10.0, Range::positive(1e6));
   sc.sim.output_period_s = meta.number("output_period_s", 1e-3, Range::positive(1e3));
   // Bounds on the work a scenario asks for, so that a typo (1e-300) is an error, not a hang.
-  constexpr double kMaxOutputRows = 1e7;
-  if (sc.sim.duration_s / sc.sim.output_period_s > kMaxOutputRows) {
-    meta.fail("output_period_s", fmt::format("expected at most {:g} output rows (duration_s / output_period_s), got {:.3g}",
-                                             kMaxOutputRows, sc.sim.duration_s / sc.sim.output_period_s));
+  if (sc.sim.duration_s / sc.sim.output_period_s > lim.max_output_rows) {
+    meta.fail("output_period_s", fmt::format("expected at most {:g} output rows (duration_s / output_period_s; "
+                                             "limits.max_output_rows), got {:.3g}",
+                                             lim.max_output_rows, sc.sim.duration_s / sc.sim.output_period_s));
   }
   sc.seed = static_cast<std::uint64_t>(meta.integer("seed", 1, 0, 9007199254740992LL));
   sc.sim.sampling.seed = sc.seed;
@@ -361,10 +374,10 @@ Scenario load_scenario(const std::filesystem::path& file, const std::vector<std:
   const std::string mode = control.choice("mode", "continuous", {"continuous", "sampled"});
   sc.sim.mode = mode == "sampled" ? ControlMode::sampled : ControlMode::continuous;
   sc.sim.sample_period_s = control.number("sample_period_s", 1e-3, Range::positive(10.0));
-  constexpr double kMaxSamples = 1e8;
-  if (sc.sim.mode == ControlMode::sampled && sc.sim.duration_s / sc.sim.sample_period_s > kMaxSamples) {
-    control.fail("sample_period_s", fmt::format("expected at most {:g} samples (duration_s / sample_period_s), got {:.3g}",
-                                                kMaxSamples, sc.sim.duration_s / sc.sim.sample_period_s));
+  if (sc.sim.mode == ControlMode::sampled && sc.sim.duration_s / sc.sim.sample_period_s > lim.max_samples) {
+    control.fail("sample_period_s", fmt::format("expected at most {:g} samples (duration_s / sample_period_s; "
+                                                "limits.max_samples), got {:.3g}",
+                                                lim.max_samples, sc.sim.duration_s / sc.sim.sample_period_s));
   }
   sc.sim.command_limit_v = control.number("command_limit_v", 10.0, Range::positive(1e3));
   // Sampling effects of the actuator side (docs/sampling.md); off by default.
@@ -496,14 +509,15 @@ Scenario load_scenario(const std::filesystem::path& file, const std::vector<std:
   is.rel_tol = integ.number("rel_tol", is.rel_tol, Range::closed(1e-15, 0.1));
   is.abs_tol = integ.number("abs_tol", is.abs_tol, Range::closed(1e-15, 0.1));
   is.max_step_s = integ.number("max_step_s", is.max_step_s, Range::positive(10.0));
-  constexpr double kMaxSteps = 1e9;
-  if (is.method == IntegratorMethod::rk4 && sc.sim.duration_s / is.step_s > kMaxSteps) {
-    integ.fail("step_s", fmt::format("expected at least duration_s / {:g} = {:.3g} s (at most {:g} steps), got {:.3g} s",
-                                     kMaxSteps, sc.sim.duration_s / kMaxSteps, kMaxSteps, is.step_s));
+  const double max_steps = lim.max_steps;
+  if (is.method == IntegratorMethod::rk4 && sc.sim.duration_s / is.step_s > max_steps) {
+    integ.fail("step_s", fmt::format("expected at least duration_s / {:g} = {:.3g} s (at most {:g} steps; "
+                                     "limits.max_steps), got {:.3g} s",
+                                     max_steps, sc.sim.duration_s / max_steps, max_steps, is.step_s));
   }
-  if (is.method != IntegratorMethod::rk4 && sc.sim.duration_s / is.max_step_s > kMaxSteps) {
-    integ.fail("max_step_s", fmt::format("expected at least duration_s / {:g} = {:.3g} s, got {:.3g} s", kMaxSteps,
-                                         sc.sim.duration_s / kMaxSteps, is.max_step_s));
+  if (is.method != IntegratorMethod::rk4 && sc.sim.duration_s / is.max_step_s > max_steps) {
+    integ.fail("max_step_s", fmt::format("expected at least duration_s / {:g} = {:.3g} s (limits.max_steps), got {:.3g} s",
+                                         max_steps, sc.sim.duration_s / max_steps, is.max_step_s));
   }
   integ.finish();
 
