@@ -232,7 +232,7 @@ TEST(ScenarioLimits, LoweredCapRejectsAndRaisedCapAccepts) {
   EXPECT_EQ(rejects({"control.mode=\"sampled\"", "control.sample_period_s=1e-8", "limits.max_samples=1e9"}), "accepted");
   // The limits themselves are checked.
   EXPECT_THAT(rejects({"limits.max_steps=0"}), HasSubstr("limits.max_steps"));
-  EXPECT_THAT(rejects({"limits.max_steps=1e16"}), AllOf(HasSubstr("limits.max_steps"), HasSubstr("1e15")));
+  EXPECT_THAT(rejects({"limits.max_steps=1e16"}), AllOf(HasSubstr("limits.max_steps"), HasSubstr("<= 1e+15")));
   EXPECT_THAT(rejects({"limits.max_rows=1"}), HasSubstr("max_rows"));
 }
 
