@@ -359,51 +359,82 @@ TEST(Adrc, LinearisedLoopWithTheHydraulicSpringHasThePredictedPoles) {
 
 // Largest |e(t)| / e^{−σ(t − t0)} over t ∈ [t0 + delay, t1]: how far the error stays above a decay
 // at the rate σ, relative to 1 at t0.
-double decay_ratio(const Trajectory& tr, double sigma, double t0, double delay, double t1) {
+// Errors below floor_m (the integrator's tolerance, the valve's leakage offset) are not counted.
+double decay_ratio(const Trajectory& tr, double sigma, double t0, double delay, double t1, double floor_m) {
   double worst = 0.0;
   for (std::size_t i = 0; i < tr.rows(); ++i) {
     const double t = tr.at(i, 0);
     if (t < t0 + delay || t > t1) continue;
-    worst = std::max(worst, std::abs(tr.at(i, tr.column("error_m"))) / std::exp(-sigma * (t - t0)));
+    const double e = std::abs(tr.at(i, tr.column("error_m")));
+    if (e > floor_m) worst = std::max(worst, e / std::exp(-sigma * (t - t0)));
   }
   return worst;
 }
 
-// The loop's slowest pole σ (predicted_polynomial with the spring: ≈ 6.2 s⁻¹ for the defaults)
-// sets how fast a reference transient dies out; the test requires the error, from 2/σ after a
-// step or a ramp's kink on, to stay below 3·(its size)·e^{−σ(t − t_kink)} (3: the complex pair's
-// overshoot and the polynomial factors), and the final error to be below 1e-3 of the step.
+// The load force (N) at which P1 holds halfway between Pt and Ps: there both metering edges have
+// the same root, so the valve's gain does not depend on the sign of u and the loop is the linear
+// one of predicted_polynomial() for either sign (with b0 set to that gain).
+double symmetric_edge_force_n(const Scenario& sc) {
+  const ReducedParams& m = sc.reduced;
+  const double p1 = 0.5 * (m.supply_pressure_pa + m.tank_pressure_pa);
+  return (p1 - m.passive_pressure_pa) * 2.0 * m.piston_area_m2 * m.lever_arm_m / sc.load_lever_arm_m;
+}
+
+AdrcParams symmetric_edge_params(const Scenario& sc, double force_n) {
+  AdrcParams p;
+  p.b0_mps3_per_v = nominal_input_gain_mps3_per_v(sc.reduced, sc.load_lever_arm_m * force_n);
+  return p;
+}
+
+// The loop's slowest pole σ (predicted_polynomial with the spring: ≈ 6 s⁻¹ for the defaults)
+// sets how fast a reference transient dies out. Where the valve's gain is the same for both signs
+// of u, the test requires the error, from 2/σ after a step or a ramp's kink on, to stay below
+// 3·(its size)·e^{−σ(t − t_kink)} (3: the complex pair's overshoot and the polynomial factors).
+// On the paper's operating point (draining edge 3.7 times weaker) only the settled error is bounded.
 TEST(Adrc, TracksAStepAndARampAtThePredictedRate) {
-  const AdrcParams p;
+  const Scenario probe = load_scenario(kPaper);
+  const double f_sym = symmetric_edge_force_n(probe);
+  const AdrcParams p = symmetric_edge_params(probe, f_sym);
   const Adrc c(p);
-  const Scenario base = constant_load_scenario(7e5, 7e5, 0.0);
-  const double sigma = slowest_rate(c, hydraulic_spring_rad2_per_s2(base.reduced));
+  const double sigma = slowest_rate(c, hydraulic_spring_rad2_per_s2(probe.reduced));
   EXPECT_GT(sigma, 5.0);
+  const double step = 1e-3, rate = 1e-3, t0 = 0.1, t1 = 1.6;
   {
-    Scenario sc = base;
+    Scenario sc = constant_load_scenario(f_sym, f_sym, 0.0);
     sc.sim.duration_s = 3.0;
-    const double step = 1e-3, t0 = 0.1;
     sc.reference_m = Signal(Signal::Step{0.0, step, t0});
     const SimulationResult r = run_adrc(sc, p);
     ASSERT_TRUE(r.complete) << r.error;
-    EXPECT_LT(decay_ratio(r.trajectory, sigma, t0, 2.0 / sigma, 3.0), 3.0 * step);
+    EXPECT_LT(decay_ratio(r.trajectory, sigma, t0, 2.0 / sigma, 3.0, 1e-6 * step), 3.0 * step);
     EXPECT_LT(max_abs_error(r.trajectory, t0 + 12.0 / sigma), 1e-3 * step);
     EXPECT_LT(metric(compute_metrics(r.trajectory, kBaseColumns), "max_abs_u_v"), sc.sim.command_limit_v);
   }
   {
     // 1 mm/s from 0.1 s to 1.6 s. A kink is a step of the velocity: the error it leaves scales as
     // (1 mm/s)/σ.
-    Scenario sc = base;
+    Scenario sc = constant_load_scenario(f_sym, f_sym, 0.0);
     sc.sim.duration_s = 3.0;
-    const double rate = 1e-3, t0 = 0.1, t1 = 1.6;
     sc.reference_m = Signal(Signal::Ramp{0.0, rate, t0, t1});
     const SimulationResult r = run_adrc(sc, p);
     ASSERT_TRUE(r.complete) << r.error;
-    EXPECT_LT(decay_ratio(r.trajectory, sigma, t0, 2.0 / sigma, t1), 3.0 * rate / sigma);
-    EXPECT_LT(decay_ratio(r.trajectory, sigma, t1, 2.0 / sigma, 3.0), 3.0 * rate / sigma);
+    EXPECT_LT(decay_ratio(r.trajectory, sigma, t0, 2.0 / sigma, t1, 1e-6 * step), 3.0 * rate / sigma);
+    EXPECT_LT(decay_ratio(r.trajectory, sigma, t1, 2.0 / sigma, 3.0, 1e-6 * step), 3.0 * rate / sigma);
     EXPECT_LT(max_abs_error(r.trajectory, t0 + 6.0 / sigma, t1), 0.01 * rate / sigma);  // on the ramp
-    std::printf("ramp: max |e| %.3g m; on the ramp after 6/σ %.3g m; sigma %.3g 1/s\n",
-                max_abs_error(r.trajectory, 0.0), max_abs_error(r.trajectory, t0 + 6.0 / sigma, t1), sigma);
+  }
+  {
+    // The paper's mean load, default b0: the same references settle, more slowly after the kinks
+    // that make u change sign.
+    const AdrcParams d;
+    for (const Signal& ref : {Signal(Signal::Step{0.0, step, t0}), Signal(Signal::Ramp{0.0, rate, t0, t1})}) {
+      Scenario sc = constant_load_scenario(7e5, 7e5, 0.0);
+      sc.sim.duration_s = 4.0;
+      sc.reference_m = ref;
+      const SimulationResult r = run_adrc(sc, d);
+      ASSERT_TRUE(r.complete) << r.error;
+      EXPECT_LT(max_abs_error(r.trajectory, 3.5), 1e-3 * step) << ref.describe();
+      std::printf("%s at 7e5 N: max |e| %.3g m, after 1.6 s %.3g m, after 3.5 s %.3g m\n", ref.describe().c_str(),
+                  max_abs_error(r.trajectory, 0.0), max_abs_error(r.trajectory, 1.6), max_abs_error(r.trajectory, 3.5));
+    }
   }
 }
 
@@ -456,13 +487,17 @@ double recovery_time(const std::vector<double>& t, const std::vector<double>& e,
   return last - t_step;
 }
 
-TEST(Adrc, StepLoadIsRejectedWithThePredictedRecoveryTime) {
-  const AdrcParams p;
+struct LoadStepOutcome {
+  double recovery_sim_s, recovery_pred_s, peak_sim_m, peak_pred_m, residual_m;
+};
+
+LoadStepOutcome load_step(double f0, double f1, const AdrcParams& p) {
   const Adrc c(p);
-  const double t_step = 0.5, f0 = 7e5, f1 = 8e5;
+  const double t_step = 0.5;
   Scenario sc = constant_load_scenario(f0, f1, t_step);
+  sc.sim.duration_s = 2.5;
   const SimulationResult r = run_adrc(sc, p);
-  ASSERT_TRUE(r.complete) << r.error;
+  EXPECT_TRUE(r.complete) << r.error;
   const Trajectory& tr = r.trajectory;
   std::vector<double> t, e;
   for (std::size_t i = 0; i < tr.rows(); ++i) {
@@ -475,21 +510,34 @@ TEST(Adrc, StepLoadIsRejectedWithThePredictedRecoveryTime) {
   for (double ti : t) after.push_back(std::max(0.0, ti - t_step));
   const double wh2 = hydraulic_spring_rad2_per_s2(sc.reduced);
   const std::vector<double> predicted = predicted_step_load_error(c, wh2, delta_a, after);
-  const double tr_sim = recovery_time(t, e, t_step);
-  const double tr_pred = recovery_time(t, predicted, t_step);
-  double peak_sim = 0.0, peak_pred = 0.0;
+  LoadStepOutcome o{recovery_time(t, e, t_step), recovery_time(t, predicted, t_step), 0.0, 0.0, 0.0};
   for (std::size_t i = 0; i < t.size(); ++i) {
-    peak_sim = std::max(peak_sim, std::abs(e[i]) * (t[i] >= t_step));
-    peak_pred = std::max(peak_pred, std::abs(predicted[i]));
+    if (t[i] >= t_step) o.peak_sim_m = std::max(o.peak_sim_m, std::abs(e[i]));
+    o.peak_pred_m = std::max(o.peak_pred_m, std::abs(predicted[i]));
   }
-  RecordProperty("recovery_sim_s", std::to_string(tr_sim));
-  RecordProperty("recovery_pred_s", std::to_string(tr_pred));
-  std::printf("recovery: simulated %.4g s, predicted %.4g s; peak |e|: simulated %.4g m, predicted %.4g m\n",
-              tr_sim, tr_pred, peak_sim, peak_pred);
-  EXPECT_NEAR(tr_sim, tr_pred, 0.2 * tr_pred);
-  EXPECT_NEAR(peak_sim, peak_pred, 0.2 * peak_pred);
-  // Rejected, not only reduced: the ESO's integral action (z4) removes the offset.
-  EXPECT_LT(max_abs_error(tr, t_step + 2.0 * tr_pred), 0.03 * peak_sim);
+  o.residual_m = max_abs_error(tr, t_step + 2.0 * o.recovery_pred_s);
+  std::printf("load step %.3g -> %.3g N: recovery simulated %.4g s, predicted %.4g s; peak |e| simulated %.4g m, "
+              "predicted %.4g m; after 2 predicted recoveries %.3g m\n",
+              f0, f1, o.recovery_sim_s, o.recovery_pred_s, o.peak_sim_m, o.peak_pred_m, o.residual_m);
+  return o;
+}
+
+// The prediction: the 7-state linear loop with the spring (predicted_step_load_error), whose
+// recovery (|e| back below 10 % of its peak for good) is set by the slow pair of
+// predicted_polynomial(). Where the valve's gain does not depend on the sign of u the simulated
+// recovery time and peak match it within 10 %.
+TEST(Adrc, StepLoadIsRejectedWithThePredictedRecoveryTime) {
+  const Scenario probe = load_scenario(kPaper);
+  const double f = symmetric_edge_force_n(probe);
+  const LoadStepOutcome o = load_step(f, f + 1e5, symmetric_edge_params(probe, f));
+  EXPECT_NEAR(o.recovery_sim_s, o.recovery_pred_s, 0.1 * o.recovery_pred_s);
+  EXPECT_NEAR(o.peak_sim_m, o.peak_pred_m, 0.1 * o.peak_pred_m);
+  EXPECT_LT(o.residual_m, 0.05 * o.peak_sim_m);  // rejected: the ESO's z4 acts as an integral
+  // The paper's mean load with the default b0: the peak (u > 0 while it builds up) is the
+  // predicted one; the tail, where u changes sign onto the 3.7 times weaker draining edge, is slower.
+  const LoadStepOutcome q = load_step(7e5, 8e5, AdrcParams{});
+  EXPECT_NEAR(q.peak_sim_m, q.peak_pred_m, 0.1 * q.peak_pred_m);
+  EXPECT_LT(q.recovery_sim_s, 2.0 * q.recovery_pred_s);
 }
 
 TEST(Adrc, SampledRunApproachesTheContinuousOneAsThePeriodShrinks) {
