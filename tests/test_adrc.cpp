@@ -21,6 +21,8 @@
 #include "cats/sim/simulate.hpp"
 
 // Every allocation of this program is counted, so that a test can assert none happens in a region.
+// (GCC cannot see that these news and deletes pair up: both are malloc/free.)
+#pragma GCC diagnostic ignored "-Wmismatched-new-delete"
 namespace {
 std::atomic<long> g_allocations{0};
 }  // namespace
