@@ -239,9 +239,10 @@ TEST(Adrc, DefaultInputGainIsTheFeedingEdgeGainAtTheMeanPaperLoad) {
 }
 
 TEST(Adrc, ObserverErrorPolesAreAllAtMinusOmegaO) {
-  for (double wo : {100.0, 400.0, 2000.0}) {
+  for (const auto& [wo, wm] : {std::pair{100.0, 0.0}, {400.0, 0.0}, {2000.0, 0.0}, {400.0, 170.0}, {2000.0, 170.0}}) {
     AdrcParams p;
     p.omega_o_rad_per_s = wo;
+    p.model_spring_rad_per_s = wm;
     const Adrc c(p);
     const Eigen::Matrix4d f = c.observer_a() - c.observer_gain() * c.observer_c();
     // In the coordinates diag(ω_o^−i)·z and time ω_o·t the matrix has entries of order 1 (F's own
@@ -260,13 +261,20 @@ TEST(Adrc, ObserverErrorPolesAreAllAtMinusOmegaO) {
 }
 
 TEST(Adrc, ZohObserverPolesAreTheContinuousOnesMappedByExpSTs) {
-  const AdrcParams p;  // zoh by default
+  for (double wm : {0.0, 170.0}) {
+  AdrcParams p;  // zoh by default
+  p.model_spring_rad_per_s = wm;
   const Adrc c(p);
-  for (double ts : {1e-5, 1e-4, 1e-3, 5e-3, 2e-2}) {
+  for (double ts : {1e-5, 1e-4, 5e-4, 1e-3, 5e-3, 2e-2}) {
     // Φ is e^{A·Ts}: check the closed form against Eigen's matrix exponential.
-    const Eigen::Matrix4d phi = Adrc::zoh_transition(ts);
-    const Eigen::Matrix4d expm = (c.observer_a() * ts).exp();
-    EXPECT_LT((phi - expm).norm(), 1e-14 * (1.0 + expm.norm())) << "Ts = " << ts;
+    const Eigen::Matrix4d phi = c.zoh_transition(ts);
+    // Compared in the scaled coordinates D = diag(1, Ts, Ts², Ts³), where the entries are of order
+    // 1: D·e^{A·Ts}·D⁻¹ = e^{D·A·Ts·D⁻¹}, whose argument Eigen exponentiates without loss.
+    const Eigen::Vector4d sc(1.0, ts, ts * ts, ts * ts * ts);
+    const Eigen::Matrix4d scaled_a = sc.asDiagonal() * c.observer_a() * ts * sc.cwiseInverse().asDiagonal();
+    const Eigen::Matrix4d expm = scaled_a.exp();
+    const Eigen::Matrix4d diff = sc.asDiagonal() * phi * sc.cwiseInverse().asDiagonal() - expm;
+    EXPECT_LT(diff.cwiseAbs().maxCoeff(), 1e-13) << "Ts = " << ts << ", ω_m = " << wm;
     const Eigen::Vector4d ld = c.zoh_gain(ts);
     // In the coordinates diag(1, Ts, Ts², Ts³)·z, where Φ's entries are of order 1.
     const Eigen::Vector4d d(1.0, ts, ts * ts, ts * ts * ts);
@@ -278,8 +286,9 @@ TEST(Adrc, ZohObserverPolesAreTheContinuousOnesMappedByExpSTs) {
     for (std::size_t i = 0; i < 5; ++i) EXPECT_NEAR(got[i], want[i], 1e-10) << "Ts = " << ts << ", i = " << i;
     // As Ts → 0 the discrete gain approaches Ts·L (euler's).
     if (ts <= 1e-5) {
-      for (int i = 0; i < 4; ++i) EXPECT_NEAR(ld[i], ts * c.observer_gain()[i], 0.05 * ts * c.observer_gain()[i]);
+      for (int i = 0; i < 4; ++i) EXPECT_NEAR(ld[i], ts * c.observer_gain()[i], 0.05 * ts * std::abs(c.observer_gain()[i]));
     }
+  }
   }
 }
 
@@ -357,6 +366,56 @@ TEST(Adrc, LinearisedLoopWithTheHydraulicSpringHasThePredictedPoles) {
   std::printf("\nlinearised poles:");
   for (const auto& m : lin.modes) std::printf(" %.4g%+.4gi", m.eigenvalue.real(), m.eigenvalue.imag());
   std::printf("\n");
+}
+
+// With the spring in the ESO's model (model_spring_rad_per_s = ω_h) the loop separates again: on
+// the design model with the spring exactly (s + ω_c)³(s + ω_o)⁴, and on the paper's plant the
+// linearisation (the same as `cats linearize` computes) has four poles near −ω_o and three near −ω_c.
+TEST(Adrc, ModelAssistedObserverRestoresThePolesOmegaCAndOmegaO) {
+  Scenario sc = load_scenario(kPaper);
+  const double wh2 = hydraulic_spring_rad2_per_s2(sc.reduced);
+  AdrcParams p;
+  p.model_spring_rad_per_s = std::sqrt(wh2);
+  const Adrc c(p);
+  std::vector<std::complex<double>> want_roots(3, -p.omega_c_rad_per_s);
+  want_roots.insert(want_roots.end(), 4, -p.omega_o_rad_per_s);
+  {
+    const TripleIntegrator plant(p.b0_mps3_per_v, Signal::constant(0.0), wh2);
+    const Signal r = Signal::constant(0.0);
+    const ClosedLoop loop(plant, c, r, 10.0, ControlMode::continuous);
+    std::vector<double> z(loop.size(), 0.0), scale(loop.size());
+    loop.state_scale(scale);
+    const Linearization lin = linearize(loop, 0.0, z, scale);
+    std::vector<std::complex<double>> roots;
+    for (const auto& mode : lin.modes) roots.push_back(mode.eigenvalue);
+    expect_same_polynomial(poly_from_roots(roots), poly_from_roots(want_roots), 1e-5);
+  }
+  const auto plant = make_plant(sc);
+  sc.sim.duration_s = 2.0;
+  sc.sim.output_period_s = 2.0;
+  const SimulationResult r = simulate(*plant, c, sc.reference_m, sc.sim);
+  ASSERT_TRUE(r.complete) << r.error;
+  const ClosedLoop loop(*plant, c, sc.reference_m, sc.sim.command_limit_v, ControlMode::continuous);
+  std::vector<double> scale(loop.size());
+  loop.state_scale(scale);
+  const Linearization lin = linearize(loop, 2.0, r.final_state, scale);
+  EXPECT_FALSE(lin.unstable());
+  // Multiple roots are ill-conditioned: a relative change δ of the coefficients (b = 35.19 here
+  // against b0 = 35.2, leakage, h(x1)) splits a 4-fold root by about δ^{1/4}. So the polynomial is
+  // compared (1 %), and the roots only within 25 %.
+  std::vector<std::complex<double>> roots;
+  int near_wo = 0, near_wc = 0;
+  std::printf("model-assisted, paper.toml at 2 s:");
+  for (const auto& m : lin.modes) {
+    roots.push_back(m.eigenvalue);
+    std::printf(" %.4g%+.4gi", m.eigenvalue.real(), m.eigenvalue.imag());
+    near_wo += std::abs(m.eigenvalue + p.omega_o_rad_per_s) < 0.25 * p.omega_o_rad_per_s;
+    near_wc += std::abs(m.eigenvalue + p.omega_c_rad_per_s) < 0.25 * p.omega_c_rad_per_s;
+  }
+  std::printf("\n");
+  expect_same_polynomial(poly_from_roots(roots), poly_from_roots(want_roots), 1e-2);
+  EXPECT_EQ(near_wo, 4);
+  EXPECT_EQ(near_wc, 3);
 }
 
 // Largest |e(t)| / e^{−σ(t − t0)} over t ∈ [t0 + delay, t1]: how far the error stays above a decay
@@ -572,9 +631,11 @@ TEST(Adrc, SampledRunApproachesTheContinuousOneAsThePeriodShrinks) {
 }
 
 TEST(Adrc, HotPathAllocatesNothing) {
-  for (AdrcDiscretisation d : {AdrcDiscretisation::euler, AdrcDiscretisation::zoh}) {
+  for (const auto& [d, wm] : {std::pair{AdrcDiscretisation::euler, 0.0}, {AdrcDiscretisation::zoh, 0.0},
+                              {AdrcDiscretisation::zoh, 170.0}}) {
     AdrcParams p;
     p.discretisation = d;
+    p.model_spring_rad_per_s = wm;
     const Adrc c(p);
     std::array<double, 4> xc{};
     std::array<double, 4> dxc{};

@@ -34,6 +34,9 @@ std::vector<ParamProblem> AdrcParams::validate() const {
   if (!positive_finite(b0_mps3_per_v)) {
     out.push_back({"b0_mps3_per_v", "a finite number > 0 (the valve's input gain is positive)", number(b0_mps3_per_v)});
   }
+  if (!std::isfinite(model_spring_rad_per_s) || model_spring_rad_per_s < 0.0) {
+    out.push_back({"model_spring_rad_per_s", "a finite number >= 0", number(model_spring_rad_per_s)});
+  }
   if (!std::isfinite(initial_position_m)) {
     out.push_back({"initial_position_m", "a finite number", number(initial_position_m)});
   }
@@ -66,20 +69,17 @@ Adrc::Adrc(AdrcParams params) : p_(params) {
     throw std::invalid_argument(what);
   }
   const double wo = p_.omega_o_rad_per_s, wc = p_.omega_c_rad_per_s;
+  const double w2 = p_.model_spring_rad_per_s * p_.model_spring_rad_per_s;
   a_.setZero();
   a_(0, 1) = a_(1, 2) = a_(2, 3) = 1.0;
+  a_(2, 1) = -w2;
   b_ << 0.0, 0.0, p_.b0_mps3_per_v, 0.0;
-  l_ << 4.0 * wo, 6.0 * wo * wo, 4.0 * wo * wo * wo, wo * wo * wo * wo;  // (s + ω_o)⁴
-  k_ << wc * wc * wc, 3.0 * wc * wc, 3.0 * wc;                           // (s + ω_c)³
-  // Õ = [C; CΦ̃; CΦ̃²; CΦ̃³] with Φ̃ the unit-period transition (zoh_transition(1)).
-  const Mat4 phi1 = zoh_transition(1.0);
-  Mat4 o;
-  Eigen::RowVector4d row = observer_c();
-  for (int i = 0; i < 4; ++i) {
-    o.row(i) = row;
-    row = row * phi1;
-  }
-  q_ = o.inverse() * Vec4(0.0, 0.0, 0.0, 1.0);
+  // det(sI − (A − LC)) = s⁴ + l1 s³ + (l2 + ω_m²) s² + (l3 + ω_m² l1) s + l4 = (s + ω_o)⁴
+  l_[0] = 4.0 * wo;
+  l_[1] = 6.0 * wo * wo - w2;
+  l_[2] = 4.0 * wo * wo * wo - w2 * l_[0];
+  l_[3] = wo * wo * wo * wo;
+  k_ << wc * wc * wc, 3.0 * wc * wc, 3.0 * wc;  // (s + ω_c)³
 }
 
 void Adrc::initial_state(std::span<double> xc) const noexcept {
@@ -97,7 +97,7 @@ void Adrc::state_scale(std::span<double> scale) const noexcept {
 
 double Adrc::command(std::span<const double> xc, const Measurement& /*y*/, const Reference& r) const noexcept {
   const double u0 = r.j_mps3 + k_[2] * (r.a_mps2 - xc[2]) + k_[1] * (r.v_mps - xc[1]) + k_[0] * (r.x_m - xc[0]);
-  return (u0 - xc[3]) / p_.b0_mps3_per_v;
+  return (u0 - xc[3] + spring2() * xc[1]) / p_.b0_mps3_per_v;
 }
 
 void Adrc::derivative(std::span<const double> xc, const Measurement& y, const Reference& /*r*/,
@@ -105,30 +105,65 @@ void Adrc::derivative(std::span<const double> xc, const Measurement& y, const Re
   const double innovation = y.x_m - xc[0];
   dxc[0] = xc[1] + l_[0] * innovation;
   dxc[1] = xc[2] + l_[1] * innovation;
-  dxc[2] = xc[3] + p_.b0_mps3_per_v * u_applied_v + l_[2] * innovation;
+  dxc[2] = xc[3] + p_.b0_mps3_per_v * u_applied_v - spring2() * xc[1] + l_[2] * innovation;
   dxc[3] = l_[3] * innovation;
 }
 
-Adrc::Mat4 Adrc::zoh_transition(double period_s) noexcept {
-  const double t = period_s;
+Adrc::Mat4 Adrc::scaled_transition(double period_s) const noexcept {
+  // x = ω_m·Ts; f1 = sin x/x, f2 = (1 − cos x)/x², f3 = (x − sin x)/x³ (series below 0.1, where
+  // f3's direct form loses digits; the series' remainder is below 1e-19 there).
+  const double x = p_.model_spring_rad_per_s * period_s;
+  const double x2 = x * x;
+  double f1, f2, f3;
+  if (x < 0.1) {
+    f1 = 1.0 - x2 / 6.0 * (1.0 - x2 / 20.0 * (1.0 - x2 / 42.0 * (1.0 - x2 / 72.0)));
+    f2 = 0.5 - x2 / 24.0 * (1.0 - x2 / 30.0 * (1.0 - x2 / 56.0 * (1.0 - x2 / 90.0)));
+    f3 = 1.0 / 6.0 - x2 / 120.0 * (1.0 - x2 / 42.0 * (1.0 - x2 / 72.0 * (1.0 - x2 / 110.0)));
+  } else {
+    const double h = std::sin(0.5 * x);
+    f1 = std::sin(x) / x;
+    f2 = 2.0 * h * h / x2;
+    f3 = (x - std::sin(x)) / (x2 * x);
+  }
+  const double c = std::cos(x);
   Mat4 phi;
-  phi << 1.0, t, t * t / 2.0, t * t * t / 6.0,  //
-      0.0, 1.0, t, t * t / 2.0,                 //
-      0.0, 0.0, 1.0, t,                         //
+  phi << 1.0, f1, f2, f3,      //
+      0.0, c, f1, f2,          //
+      0.0, -x * x * f1, c, f1,  // −x·sin x
       0.0, 0.0, 0.0, 1.0;
   return phi;
 }
 
-Adrc::Vec4 Adrc::zoh_gain(double period_s) const noexcept {
-  // Ackermann in the scaled coordinates D·z (adrc.hpp): L̃ = (Φ̃ − βI)⁴·Õ⁻¹e4, L_d = D⁻¹·L̃.
+Adrc::Mat4 Adrc::zoh_transition(double period_s) const noexcept {
+  // Φ_ij = Ts^{j−i}·Φ̃_ij
+  Mat4 phi = scaled_transition(period_s);
+  for (int i = 0; i < 4; ++i) {
+    for (int j = 0; j < 4; ++j) phi(i, j) *= std::pow(period_s, j - i);
+  }
+  return phi;
+}
+
+Adrc::Vec4 Adrc::scaled_gain(const Mat4& phi, double period_s) const noexcept {
+  // Ackermann in the scaled coordinates (adrc.hpp): L̃ = (Φ̃ − βI)⁴·Õ⁻¹e4, Õ = [C; CΦ̃; CΦ̃²; CΦ̃³].
+  Mat4 o;
+  Eigen::RowVector4d row = observer_c();
+  for (int i = 0; i < 4; ++i) {
+    o.row(i) = row;
+    row = row * phi;
+  }
   const double beta = std::exp(-p_.omega_o_rad_per_s * period_s);
-  const Mat4 m = zoh_transition(1.0) - beta * Mat4::Identity();
-  Vec4 l = q_;
+  const Mat4 m = phi - beta * Mat4::Identity();
+  Vec4 l = o.inverse() * Vec4(0.0, 0.0, 0.0, 1.0);
   for (int i = 0; i < 4; ++i) l = m * l;
+  return l;
+}
+
+Adrc::Vec4 Adrc::zoh_gain(double period_s) const noexcept {
+  Vec4 l = scaled_gain(scaled_transition(period_s), period_s);
   double scale = 1.0;
   for (int i = 1; i < 4; ++i) {
     scale *= period_s;
-    l[i] /= scale;
+    l[i] /= scale;  // L_d = D⁻¹·L̃
   }
   return l;
 }
@@ -139,20 +174,19 @@ void Adrc::advance(std::span<double> xc, const Measurement& y, const Reference& 
     Controller::advance(xc, y, r, u_applied_v, period_s);
     return;
   }
-  // z_{k+1} = Φ z_k + Γ u_k + L_d (y_k − z1_k), with Γ·u = Φ's last column (less its 1) times b0·u:
-  // the command enters beside z4.
-  const Vec4 gain = zoh_gain(period_s);
+  // In the scaled coordinates z̃ = D·z, D = diag(1, Ts, Ts², Ts³):
+  //   z̃_{k+1} = Φ̃ (z̃_k + w e4) − w e4 + L̃ (y_k − z1_k),   w = b0·Ts³·u_k
+  // (u enters ż3 beside z4, so Γ·u is Φ's last column less its 1, times b0·u).
   const double t = period_s;
+  const Mat4 phi = scaled_transition(t);
+  const Vec4 gain = scaled_gain(phi, t);
+  const Vec4 d(1.0, t, t * t, t * t * t);
+  const double w = p_.b0_mps3_per_v * d[3] * u_applied_v;
+  Vec4 z(xc[0], d[1] * xc[1], d[2] * xc[2], d[3] * xc[3] + w);
   const double innovation = y.x_m - xc[0];
-  const double drive = xc[3] + p_.b0_mps3_per_v * u_applied_v;  // ż3 = z4 + b0·u
-  const double z1 = xc[0] + t * xc[1] + t * t / 2.0 * xc[2] + t * t * t / 6.0 * drive + gain[0] * innovation;
-  const double z2 = xc[1] + t * xc[2] + t * t / 2.0 * drive + gain[1] * innovation;
-  const double z3 = xc[2] + t * drive + gain[2] * innovation;
-  const double z4 = xc[3] + gain[3] * innovation;
-  xc[0] = z1;
-  xc[1] = z2;
-  xc[2] = z3;
-  xc[3] = z4;
+  Vec4 next = phi * z + gain * innovation;
+  next[3] -= w;
+  for (int i = 0; i < 4; ++i) xc[i] = next[i] / d[i];
 }
 
 void Adrc::signals(std::span<const double> xc, const Measurement& y, const Reference& /*r*/,

@@ -9,10 +9,12 @@
 //
 // Extended state observer, memory xc = z = [z1 ≈ x1 (m), z2 ≈ ẋ1 (m/s), z3 ≈ ẍ1 (m/s²), z4 ≈ f (m/s³)],
 // fed by the displacement x1 alone and by the limited command u the valve receives:
-//   ż = A·z + B·u + L·(x1 − z1),  A = shift (ż1 = z2, ż2 = z3, ż3 = z4 + b0·u, ż4 = 0), C = [1 0 0 0]
-//   L = [4ω_o, 6ω_o², 4ω_o³, ω_o⁴]:    det(sI − (A − LC)) = (s + ω_o)⁴
+//   ż = A·z + B·u + L·(x1 − z1),  A: ż1 = z2, ż2 = z3, ż3 = z4 + b0·u − ω_m²·z2, ż4 = 0;  C = [1 0 0 0]
+//   L = [4ω_o, 6ω_o² − ω_m², 4ω_o³ − ω_m²·l1, ω_o⁴]:    det(sI − (A − LC)) = (s + ω_o)⁴
+// ω_m (model_spring_rad_per_s) is 0 in Gao's LADRC, the default; ω_m > 0 puts a known hydraulic
+// spring into the ESO's model ("model-assisted" ESO) so that f no longer has to carry it.
 // Control law (a PD law on the estimates, with reference feed-forward r, ṙ, r̈, r⃛):
-//   u0 = r⃛ + k3·(r̈ − z3) + k2·(ṙ − z2) + k1·(r − z1),   u = (u0 − z4)/b0
+//   u0 = r⃛ + k3·(r̈ − z3) + k2·(ṙ − z2) + k1·(r − z1),   u = (u0 − z4 + ω_m²·z2)/b0
 //   k = [k1, k2, k3] = [ω_c³, 3ω_c², 3ω_c]:        s³ + k3 s² + k2 s + k1 = (s + ω_c)³
 // With a perfect estimate (z4 = f) the error e = r − x1 obeys e⃛ + k3 ë + k2 ė + k1 e = 0.
 //
@@ -20,17 +22,18 @@
 // (docs/adrc.md, docs/sampling.md):
 //   euler  z_{k+1} = z_k + Ts·(A z_k + B u_k + L (y_k − z1_k))      poles 1 − ω_o·Ts (4-fold):
 //          stable only for ω_o·Ts < 2.
-//   zoh    the ESO's model (a chain of integrators driven by b0·u + z4) discretised exactly under
-//          the held command, Φ = e^{A·Ts}, Γ = ∫₀^Ts e^{Aτ}dτ·B, and its gain L_d placed so that the
-//          discrete error poles are the continuous ones mapped by z = e^{s·Ts}:
+//   zoh    the ESO's model discretised exactly under the held command, Φ = e^{A·Ts},
+//          Γ = ∫₀^Ts e^{Aτ}dτ·B, and its gain L_d placed so that the discrete error poles are the
+//          continuous ones mapped by z = e^{s·Ts}:
 //            z_{k+1} = Φ z_k + Γ u_k + L_d (y_k − z1_k),   det(zI − (Φ − L_d C)) = (z − e^{−ω_o Ts})⁴
-//          (the discrete ESO of Miklosovic, Radke and Gao 2006, predictive form). A is nilpotent, so
-//          Φ_ij = Ts^{j−i}/(j−i)! exactly. L_d comes from Ackermann's formula in the scaled
-//          coordinates D·z, D = diag(1, Ts, Ts², Ts³), where Φ and the observability matrix do not
-//          depend on Ts: L_d = D⁻¹·(Φ̃ − βI)⁴·Õ⁻¹e4, β = e^{−ω_o Ts}, with Õ⁻¹e4 computed at
-//          construction. Per call that is four 4×4 matrix-vector products on fixed-size Eigen
-//          types: nothing allocates, nothing is cached, so one const controller may serve threads.
-//          As Ts → 0, L_d → Ts·L and the update becomes euler's.
+//          (the discrete ESO of Miklosovic, Radke and Gao 2006, predictive form). In the scaled
+//          coordinates D·z, D = diag(1, Ts, Ts², Ts³), Φ̃ = DΦD⁻¹ depends on x = ω_m·Ts only:
+//            Φ̃ = [1 f1 f2 f3; 0 cos x f1 f2; 0 −x·sin x cos x f1; 0 0 0 1],
+//            f1 = sin x/x, f2 = (1 − cos x)/x², f3 = (x − sin x)/x³   (1, 1/2, 1/6 for ω_m = 0),
+//          and L_d comes from Ackermann's formula there: L_d = D⁻¹·(Φ̃ − βI)⁴·Õ⁻¹e4, β = e^{−ω_o Ts},
+//          Õ = [C; CΦ̃; CΦ̃²; CΦ̃³]. Per call: a few 4×4 products and one 4×4 inverse on fixed-size
+//          Eigen types. Nothing allocates and nothing is cached, so the period may change from call
+//          to call and one const controller may serve several threads. As Ts → 0, L_d → Ts·L.
 // In both, the command at sample k uses z_k, the estimate from the samples up to k − 1 (the
 // "predictive" discrete ESO; the continuous one is strictly proper too).
 #include <array>
@@ -69,6 +72,10 @@ struct AdrcParams {
   // b/b0 ≤ 1, the side on which ADRC tolerates a wrong b0 (docs/adrc.md).
   double b0_mps3_per_v = 35.2;
   double initial_position_m = 0.0;    // z1(0): the observer starts at the plant's initial position
+  // ω_m ≥ 0: a hydraulic spring −ω_m²·ẋ1 put into the ESO's model and cancelled by the control law
+  // (a "model-assisted" ESO). 0, the default, is Gao's LADRC as written. The paper's plant has
+  // ω_h = √(2AL²/J·A·βe/V0) = 170 rad/s (docs/adrc.md: what it changes).
+  double model_spring_rad_per_s = 0.0;
   // zoh by default: its poles are e^{−ω_o Ts} for every Ts, euler's leave the unit circle at ω_o·Ts = 2.
   AdrcDiscretisation discretisation = AdrcDiscretisation::zoh;
 
@@ -114,7 +121,7 @@ class Adrc final : public Controller {
   [[nodiscard]] const Vec4& observer_gain() const noexcept { return l_; }
   [[nodiscard]] const Eigen::Vector3d& control_gains() const noexcept { return k_; }
   // zoh: the transition Φ = e^{A·Ts} of the ESO's model and the discrete gain L_d over period_s.
-  [[nodiscard]] static Mat4 zoh_transition(double period_s) noexcept;
+  [[nodiscard]] Mat4 zoh_transition(double period_s) const noexcept;
   [[nodiscard]] Vec4 zoh_gain(double period_s) const noexcept;
 
  private:
@@ -123,7 +130,12 @@ class Adrc final : public Controller {
   Vec4 b_;
   Vec4 l_;
   Eigen::Vector3d k_;
-  Vec4 q_;  // Õ⁻¹·e4: Ackermann's column in the scaled coordinates (zoh)
+
+  [[nodiscard]] double spring2() const noexcept { return p_.model_spring_rad_per_s * p_.model_spring_rad_per_s; }
+  // Φ̃ = D·Φ·D⁻¹, D = diag(1, Ts, Ts², Ts³): its entries depend on ω_m·Ts only.
+  [[nodiscard]] Mat4 scaled_transition(double period_s) const noexcept;
+  // L̃ = D·L_d for that Φ̃.
+  [[nodiscard]] Vec4 scaled_gain(const Mat4& scaled_phi, double period_s) const noexcept;
 };
 
 }  // namespace cats
