@@ -206,6 +206,10 @@ TEST(Adrc, ValidateReportsEveryProblemWithItsKey) {
   EXPECT_EQ(problems[2].key, "b0_mps3_per_v");
   EXPECT_EQ(problems[3].key, "initial_position_m");
   for (const auto& q : problems) EXPECT_FALSE(q.expected.empty());
+  AdrcParams spring;
+  spring.model_spring_rad_per_s = -170.0;
+  ASSERT_EQ(spring.validate().size(), 1u);
+  EXPECT_EQ(spring.validate()[0].key, "model_spring_rad_per_s");
   try {
     const Adrc c(p);
     ADD_FAILURE() << "the constructor accepted invalid parameters";
