@@ -472,7 +472,7 @@ TEST(Adrc, TracksAStepAndARampAtThePredictedRate) {
     ASSERT_TRUE(r.complete) << r.error;
     EXPECT_LT(decay_ratio(r.trajectory, sigma, t0, 2.0 / sigma, 3.0, 1e-6 * step), 3.0 * step);
     EXPECT_LT(max_abs_error(r.trajectory, t0 + 12.0 / sigma), 1e-3 * step);
-    EXPECT_LT(metric(compute_metrics(r.trajectory, kBaseColumns), "max_abs_u_v"), sc.sim.command_limit_v);
+    EXPECT_LT(metric(compute_metrics(r.trajectory, kBaseColumns, sc.sim), "max_abs_u_v"), sc.sim.command_limit_v);
   }
   {
     // 1 mm/s from 0.1 s to 1.6 s. A kink is a step of the velocity: the error it leaves scales as
