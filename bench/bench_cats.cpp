@@ -88,7 +88,7 @@ BENCHMARK(BM_DobapcStep);
 void closed_loop_rhs(benchmark::State& state, const cats::Controller& controller) {
   const cats::ReducedPlant plant = paper_plant();
   const cats::Signal reference = cats::Signal::constant(0.0);
-  const cats::ClosedLoop loop(plant, controller, reference, 10.0, cats::ControlMode::continuous);
+  const cats::ClosedLoop loop(plant, controller, reference, 10.0);
   std::array<double, 3 + cats::kMaxControllerStates> z_storage{};
   std::array<double, 3 + cats::kMaxControllerStates> dz_storage{};
   const std::span<double> z(z_storage.data(), loop.size());

@@ -303,7 +303,7 @@ TEST(Adrc, LinearisedLoopOnTheDesignModelHasThePolesOmegaCAndOmegaO) {
   const Adrc c(p);
   const TripleIntegrator plant(p.b0_mps3_per_v, Signal::constant(0.0));
   const Signal r = Signal::constant(0.0);
-  const ClosedLoop loop(plant, c, r, 10.0, ControlMode::continuous);
+  const ClosedLoop loop(plant, c, r, 10.0);
   std::vector<double> z(loop.size(), 0.0), scale(loop.size());
   loop.state_scale(scale);
   const Linearization lin = linearize(loop, 0.0, z, scale);
@@ -339,7 +339,7 @@ TEST(Adrc, LinearisedLoopWithTheHydraulicSpringHasThePredictedPoles) {
   {
     const TripleIntegrator plant(p.b0_mps3_per_v, Signal::constant(0.0), wh2);
     const Signal r = Signal::constant(0.0);
-    const ClosedLoop loop(plant, c, r, 10.0, ControlMode::continuous);
+    const ClosedLoop loop(plant, c, r, 10.0);
     std::vector<double> z(loop.size(), 0.0), scale(loop.size());
     loop.state_scale(scale);
     const Linearization lin = linearize(loop, 0.0, z, scale);
@@ -354,7 +354,7 @@ TEST(Adrc, LinearisedLoopWithTheHydraulicSpringHasThePredictedPoles) {
   const SimulationResult r = simulate(*plant, c, sc.reference_m, sc.sim);
   ASSERT_TRUE(r.complete) << r.error;
   ASSERT_GT(r.trajectory.at(r.trajectory.rows() - 1, r.trajectory.column("u_v")), 0.0);
-  const ClosedLoop loop(*plant, c, sc.reference_m, sc.sim.command_limit_v, ControlMode::continuous);
+  const ClosedLoop loop(*plant, c, sc.reference_m, sc.sim.command_limit_v);
   std::vector<double> scale(loop.size());
   loop.state_scale(scale);
   const Linearization lin = linearize(loop, 2.0, r.final_state, scale);
@@ -386,7 +386,7 @@ TEST(Adrc, ModelAssistedObserverRestoresThePolesOmegaCAndOmegaO) {
   {
     const TripleIntegrator plant(p.b0_mps3_per_v, Signal::constant(0.0), wh2);
     const Signal r = Signal::constant(0.0);
-    const ClosedLoop loop(plant, c, r, 10.0, ControlMode::continuous);
+    const ClosedLoop loop(plant, c, r, 10.0);
     std::vector<double> z(loop.size(), 0.0), scale(loop.size());
     loop.state_scale(scale);
     const Linearization lin = linearize(loop, 0.0, z, scale);
@@ -399,7 +399,7 @@ TEST(Adrc, ModelAssistedObserverRestoresThePolesOmegaCAndOmegaO) {
   sc.sim.output_period_s = 2.0;
   const SimulationResult r = simulate(*plant, c, sc.reference_m, sc.sim);
   ASSERT_TRUE(r.complete) << r.error;
-  const ClosedLoop loop(*plant, c, sc.reference_m, sc.sim.command_limit_v, ControlMode::continuous);
+  const ClosedLoop loop(*plant, c, sc.reference_m, sc.sim.command_limit_v);
   std::vector<double> scale(loop.size());
   loop.state_scale(scale);
   const Linearization lin = linearize(loop, 2.0, r.final_state, scale);

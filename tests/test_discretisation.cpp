@@ -29,13 +29,13 @@ TEST(DobapcZoh, ObserverErrorEqualsTheContinuousSolutionAtTheSamples) {
       p.beta2 = 0.0;
       p.t_hat0_nm = 1e6;
       p.discretisation = disc;
-      p.sample_period_s = alpha_ts / p.alpha;
+      const double ts = alpha_ts / p.alpha;
       const Dobapc c(p);
       const ReducedParams& m = p.model;
       const double J = m.inertia_kg_m2, A = m.piston_area_m2, L = m.lever_arm_m;
       const double dp = 1e5;  // x3 − P2
       const double accel = 2 * A * L * L / J * dp - L * p.t_hat0_nm / J;
-      const double v0 = 3e-3, ts = p.sample_period_s;
+      const double v0 = 3e-3;
       std::vector<double> xc(3);
       c.initial_state(xc);
       double worst = 0.0;
@@ -68,7 +68,6 @@ TEST(DobapcProjection, TorqueEstimateNeverLeavesItsBoundsAfterDiscreteUpdates) {
       params.t_min_nm = -2e5;
       params.t_max_nm = 3e5;
       params.discretisation = disc;
-      params.sample_period_s = ts;
       const Dobapc c(params);
       std::vector<double> xc(3);
       c.initial_state(xc);
@@ -95,14 +94,13 @@ TEST(PidIntegral, EulerBackwardAndTustinSumTheRampAsTheirFormulasSay) {
     p.kd_v_s_per_m = 0.0;
     p.ki_v_per_m_s = 1.0;
     p.discretisation = disc;
-    p.sample_period_s = ts;
     const Pid c(p);
     std::vector<double> xc(2);
     c.initial_state(xc);
     for (int k = 0; k < 100; ++k) {
       const double t = k * ts;
       const Measurement y{t, -t, 0.0, 0.0, 0.0};
-      const double u = c.command(xc, y, Reference{});
+      const double u = c.sampled_command(xc, y, Reference{}, ts);
       const double kk = k;
       const double expected = disc == PidDiscretisation::tustin           ? t * t / 2
                               : disc == PidDiscretisation::backward_euler ? ts * ts * kk * (kk + 1) / 2
@@ -122,13 +120,12 @@ TEST(PidFilteredDifference, DerivativeTermSeesTheFilteredDifferenceOfTheDisplace
   p.kd_v_s_per_m = 1.0;
   p.derivative_source = DerivativeSource::filtered_difference;
   p.derivative_filter_time_constant_s = tau;
-  p.sample_period_s = ts;
   const Pid c(p);
   std::vector<double> xc(2);
   c.initial_state(xc);
   for (int k = 0; k < 100; ++k) {
     const Measurement y{k * ts, slope * k * ts, 99.0 /* ignored */, 0.0, 0.0};
-    const double u = c.command(xc, y, Reference{});  // kd·(ẋ_d − v) = −v
+    const double u = c.sampled_command(xc, y, Reference{}, ts);  // kd·(ẋ_d − v) = −v
     EXPECT_NEAR(-u, slope * (1.0 - std::pow(tau / (tau + ts), k)), 1e-12) << "k " << k;
     c.advance(xc, y, Reference{}, u, ts);
   }

@@ -127,7 +127,7 @@ Linearization linearize_paper(const Scenario& sc, double t) {
   to.sim.output_period_s = t;
   const SimulationResult r = simulate(*plant, *ctrl, to.reference_m, to.sim);
   EXPECT_TRUE(r.complete) << r.error;
-  const ClosedLoop loop(*plant, *ctrl, sc.reference_m, sc.sim.command_limit_v, ControlMode::continuous);
+  const ClosedLoop loop(*plant, *ctrl, sc.reference_m, sc.sim.command_limit_v);
   std::vector<double> scale(loop.size());
   loop.state_scale(scale);
   return linearize(loop, t, r.final_state, scale);
@@ -159,7 +159,6 @@ TEST(Dobapc, ProjectionKeepsTorqueEstimateInsideItsBounds) {
   for (ControlMode mode : {ControlMode::continuous, ControlMode::sampled}) {
     sc.sim.mode = mode;
     sc.sim.sample_period_s = 1e-4;
-    sc.dobapc.sample_period_s = mode == ControlMode::sampled ? 1e-4 : 0.0;
     const RunOutput run = run_scenario(sc, "dobapc");
     const std::vector<double> t_hat = run.result.trajectory.column_values("t_hat_nm");
     const double top = *std::max_element(t_hat.begin(), t_hat.end());
@@ -315,7 +314,6 @@ TEST(Dobapc, SampledAtAShortPeriodStaysCloseToContinuous) {
   const RunOutput cont = run_scenario(sc, "dobapc");
   sc.sim.mode = ControlMode::sampled;
   sc.sim.sample_period_s = 1e-5;
-  sc.dobapc.sample_period_s = 1e-5;
   const RunOutput samp = run_scenario(sc, "dobapc");
   ASSERT_TRUE(samp.result.complete) << samp.result.error;
   const auto xc = cont.result.trajectory.column_values("x_m");

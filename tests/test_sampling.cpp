@@ -98,10 +98,11 @@ TEST(GaussianNoise, IsReproducibleFromItsSeedAndStandardNormal) {
 TEST(FilteredDifference, OnARampApproachesTheSlopeGeometrically) {
   const double ts = 1e-3, slope = 0.02;
   for (double tau : {0.0, 2e-3, 1e-2}) {
-    FilteredDifference d(tau, ts);
+    const FilteredDifference d(tau, ts);
+    DifferentiatorMemory memory;
     const double ratio = tau / (tau + ts);
     for (int k = 0; k < 200; ++k) {
-      const double v = d.update(slope * ts * k);
+      const double v = d.update(memory, slope * ts * k);
       // v_k = slope·(1 − (τ/(τ+Ts))^k): the filter's exact step response to a ramp.
       EXPECT_NEAR(v, slope * (1.0 - std::pow(ratio, k)), 1e-12) << "tau " << tau << " k " << k;
     }
@@ -113,12 +114,13 @@ TEST(SensorChain, QuantisesAndDifferentiatesAsConfigured) {
   s.displacement_resolution_m = 1e-6;
   s.pressure_adc_bits = 16;
   s.velocity_source = VelocitySource::differentiated;
-  SensorChain chain(s, 7, 1e-3);
+  const SensorChain chain(s, 1e-3);
+  SensorMemory memory{GaussianNoise(7), {}};
   const double lsb_p = 4e7 / 65535.0;
   double last_x = 0.0;
   for (int k = 0; k < 50; ++k) {
     const Measurement truth{k * 1e-3, 3.3e-7 * k, 123.0, 1.0e7 + 0.1 * k, 5e5};
-    const Measurement y = chain.sample(truth);
+    const Measurement y = chain.sample(memory, truth);
     EXPECT_DOUBLE_EQ(y.x_m, 1e-6 * std::nearbyint(truth.x_m / 1e-6));
     EXPECT_LE(std::abs(y.p1_pa - truth.p1_pa), 0.5 * lsb_p * (1 + 1e-9));
     // τ = 0: the velocity is the backward difference of the quantised displacement.

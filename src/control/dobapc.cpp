@@ -1,7 +1,6 @@
 #include "cats/control/dobapc.hpp"
 
 #include <algorithm>
-#include <cassert>
 #include <cmath>
 #include <limits>
 
@@ -18,8 +17,12 @@ Dobapc::Dobapc(DobapcParams params) : p_(std::move(params)) {
   t_max_ = p_.t_max_nm.value_or(bound);
   b_min_ = p_.b_min_n_m_s.value_or(-inf);
   b_max_ = p_.b_max_n_m_s.value_or(inf);
-  const double alpha_ts = p_.alpha * p_.sample_period_s;
-  if (p_.discretisation == DobapcDiscretisation::zoh && alpha_ts > 0.0) rho_ = -std::expm1(-alpha_ts) / alpha_ts;
+}
+
+double Dobapc::observer_gain_ratio(double period_s) const noexcept {
+  const double alpha_ts = p_.alpha * period_s;
+  if (p_.discretisation == DobapcDiscretisation::zoh && alpha_ts > 0.0) return -std::expm1(-alpha_ts) / alpha_ts;
+  return 1.0;
 }
 
 void Dobapc::initial_state(std::span<double> xc) const noexcept {
@@ -34,12 +37,13 @@ void Dobapc::state_scale(std::span<double> scale) const noexcept {
   scale[2] = 1e4;    // N·m·s
 }
 
-Dobapc::Terms Dobapc::terms(std::span<const double> xc, const Measurement& y, const Reference& r) const noexcept {
-  return terms_with_acceleration(xc, y, r, std::numeric_limits<double>::quiet_NaN());
+Dobapc::Terms Dobapc::terms(std::span<const double> xc, const Measurement& y, const Reference& r,
+                            double gain_ratio) const noexcept {
+  return terms_with_acceleration(xc, y, r, std::numeric_limits<double>::quiet_NaN(), gain_ratio);
 }
 
 Dobapc::Terms Dobapc::terms_with_acceleration(std::span<const double> xc, const Measurement& y, const Reference& r,
-                                              double x2_dot_given) const noexcept {
+                                              double x2_dot_given, double rho) const noexcept {
   const ReducedParams& m = p_.model;
   const double J = m.inertia_kg_m2;
   const double A = m.piston_area_m2;
@@ -51,8 +55,8 @@ Dobapc::Terms Dobapc::terms_with_acceleration(std::span<const double> xc, const 
 
   // eq. (9): observer of x2, and its own estimate of the acceleration ẋ2.
   k.x2_tilde = x2 - x2_hat;
-  // rho_ = 1 but for zoh sampling, where α_d = rho_·α (dobapc.hpp).
-  k.x2_hat_dot = a * (x3 - p2) - L / J * t_hat - x2 / J * b_hat + rho_ * p_.alpha * k.x2_tilde;
+  // rho = 1 but for zoh sampling, where α_d = rho·α (dobapc.hpp).
+  k.x2_hat_dot = a * (x3 - p2) - L / J * t_hat - x2 / J * b_hat + rho * p_.alpha * k.x2_tilde;
 
   // eq. (15), general reference.
   k.e = x1 - r.x_m;
@@ -62,9 +66,9 @@ Dobapc::Terms Dobapc::terms_with_acceleration(std::span<const double> xc, const 
   // eq. (21) correctors and eq. (11) adaptation, with the projection eq. (12) on T̂.
   const double gamma1 = -L * k.s * p_.beta1 / (p_.beta3 * J);
   const double gamma2 = -x2 * k.s * p_.beta2 / (p_.beta3 * J);
-  double t_rate = -p_.beta1 * L / J * rho_ * k.x2_tilde + gamma1;
+  double t_rate = -p_.beta1 * L / J * rho * k.x2_tilde + gamma1;
   if ((t_hat >= t_max_ && t_rate > 0.0) || (t_hat <= t_min_ && t_rate < 0.0)) t_rate = 0.0;
-  double b_rate = -p_.beta2 * x2 / J * rho_ * k.x2_tilde + gamma2;
+  double b_rate = -p_.beta2 * x2 / J * rho * k.x2_tilde + gamma2;
   if ((b_hat >= b_max_ && b_rate > 0.0) || (b_hat <= b_min_ && b_rate < 0.0)) b_rate = 0.0;
   k.t_hat_dot = t_rate;
   k.b_hat_dot = b_rate;
@@ -118,12 +122,19 @@ double Dobapc::limited_command_and_derivative(std::span<const double> xc, const 
   return limit_command(k.u_v, limit_v);
 }
 
-void Dobapc::advance(std::span<double> xc, const Measurement& y, const Reference& r, double u_applied_v,
+double Dobapc::sampled_command(std::span<const double> xc, const Measurement& y, const Reference& r,
+                               double period_s) const noexcept {
+  return terms(xc, y, r, observer_gain_ratio(period_s)).u_v;
+}
+
+void Dobapc::advance(std::span<double> xc, const Measurement& y, const Reference& r, double /*u_applied_v*/,
                      double period_s) const noexcept {
   const double t_old = xc[1], b_old = xc[2];
-  assert((p_.discretisation == DobapcDiscretisation::euler || p_.sample_period_s == period_s) &&
-         "zoh: DobapcParams::sample_period_s must be the sample period");
-  Controller::advance(xc, y, r, u_applied_v, period_s);
+  // Forward Euler on the rates, with α_d for zoh (dobapc.hpp).
+  const Terms k = terms(xc, y, r, observer_gain_ratio(period_s));
+  xc[0] += period_s * k.x2_hat_dot;
+  xc[1] += period_s * k.t_hat_dot;
+  xc[2] += period_s * k.b_hat_dot;
   // eq. (12) after a discrete step: clamp into the bounds. An update that is not a number (the
   // observer has already diverged, which the simulator reports) keeps the previous, bounded value.
   xc[1] = std::isnan(xc[1]) ? t_old : std::clamp(xc[1], t_min_, t_max_);

@@ -1,7 +1,5 @@
 #include "cats/control/pid.hpp"
 
-#include <cassert>
-
 namespace cats {
 namespace {
 
@@ -29,41 +27,52 @@ void Pid::state_scale(std::span<double> scale) const noexcept {
   if (filtered()) scale[1] = 1e-3;
 }
 
-double Pid::velocity_mps(std::span<const double> xc, const Measurement& y) const noexcept {
+double Pid::velocity_mps(std::span<const double> xc, const Measurement& y, double period_s) const noexcept {
   if (!filtered()) return y.v_mps;
   const double tau = p_.derivative_filter_time_constant_s;
-  return (y.x_m - xc[1]) / (tau + p_.sample_period_s);  // sample_period_s = 0: continuous form
+  return (y.x_m - xc[1]) / (tau + period_s);  // period_s = 0: the continuous form
+}
+
+double Pid::command_at(std::span<const double> xc, const Measurement& y, const Reference& r,
+                       double period_s) const noexcept {
+  const double e = r.x_m - y.x_m;
+  const double de = r.v_mps - velocity_mps(xc, y, period_s);
+  const double integral = xc[0] + current_sample_weight(p_.discretisation) * period_s * e;
+  return p_.kp_v_per_m * e + p_.ki_v_per_m_s * integral + p_.kd_v_s_per_m * de;  // eq. (29)
 }
 
 double Pid::command(std::span<const double> xc, const Measurement& y, const Reference& r) const noexcept {
+  return command_at(xc, y, r, 0.0);
+}
+
+double Pid::sampled_command(std::span<const double> xc, const Measurement& y, const Reference& r,
+                            double period_s) const noexcept {
+  return command_at(xc, y, r, period_s);
+}
+
+double Pid::integral_rate(std::span<const double> xc, const Measurement& y, const Reference& r,
+                          double u_applied_v, double period_s) const noexcept {
   const double e = r.x_m - y.x_m;
-  const double de = r.v_mps - velocity_mps(xc, y);
-  const double integral = xc[0] + current_sample_weight(p_.discretisation) * p_.sample_period_s * e;
-  return p_.kp_v_per_m * e + p_.ki_v_per_m_s * integral + p_.kd_v_s_per_m * de;  // eq. (29)
+  if (p_.anti_windup) {
+    const double u = command_at(xc, y, r, period_s);
+    const bool limited = u != u_applied_v;
+    if (limited && e * u > 0.0) return 0.0;
+  }
+  return e;
 }
 
 void Pid::derivative(std::span<const double> xc, const Measurement& y, const Reference& r,
                      double u_applied_v, std::span<double> dxc) const noexcept {
-  const double e = r.x_m - y.x_m;
-  dxc[0] = e;
-  if (p_.anti_windup) {
-    const double u = command(xc, y, r);
-    const bool limited = u != u_applied_v;
-    if (limited && e * u > 0.0) dxc[0] = 0.0;
-  }
+  dxc[0] = integral_rate(xc, y, r, u_applied_v, 0.0);
   if (filtered()) dxc[1] = velocity_mps(xc, y);
 }
 
 void Pid::advance(std::span<double> xc, const Measurement& y, const Reference& r, double u_applied_v,
                   double period_s) const noexcept {
-  assert((p_.sample_period_s == period_s ||
-          (p_.discretisation == PidDiscretisation::euler && !filtered())) &&
-         "PidParams::sample_period_s must be the sample period");
-  std::array<double, 2> rate{};
-  derivative(xc, y, r, u_applied_v, std::span<double>(rate.data(), xc.size()));
-  xc[0] += period_s * rate[0];  // S += Ts·e for every rule (pid.hpp)
+  xc[0] += period_s * integral_rate(xc, y, r, u_applied_v, period_s);  // S += Ts·e for every rule (pid.hpp)
   if (filtered()) {
-    xc[1] = y.x_m - p_.derivative_filter_time_constant_s * velocity_mps(xc, y);  // w_k = x_k − τ·v_k
+    const double v = velocity_mps(xc, y, period_s);
+    xc[1] = y.x_m - p_.derivative_filter_time_constant_s * v;  // w_k = x_k − τ·v_k
   }
 }
 

@@ -446,7 +446,6 @@ Scenario load_scenario(const std::filesystem::path& file, const std::vector<std:
       !(sc.pid.derivative_filter_time_constant_s > 0.0)) {
     pid.fail("derivative_filter_time_constant_s", "expected > 0 in continuous mode (0 is a pure difference, sampled mode only)");
   }
-  sc.pid.sample_period_s = sampled ? sc.sim.sample_period_s : 0.0;
   sc.pid.initial_position_m = sc.initial.x_m;
   pid.finish();
 
@@ -473,7 +472,6 @@ Scenario load_scenario(const std::filesystem::path& file, const std::vector<std:
                        : AccelerationSource::observer;
   const std::string ddisc = dob.choice("discretisation", "euler", {"euler", "zoh"});
   d.discretisation = ddisc == "zoh" ? DobapcDiscretisation::zoh : DobapcDiscretisation::euler;
-  d.sample_period_s = sampled ? sc.sim.sample_period_s : 0.0;
   d.min_valve_pressure_drop_pa =
       dob.number("min_valve_pressure_drop_pa", d.min_valve_pressure_drop_pa, Range::positive(detail::kMaxPressure_pa));
   // The controller's nominal model: the plant's parameters unless [dobapc.model] says otherwise.

@@ -13,7 +13,6 @@ void ClosedLoop::state_scale(std::span<double> scale) const noexcept {
 }
 
 double ClosedLoop::applied_command(double t_s, std::span<const double> z) const noexcept {
-  if (mode_ == ControlMode::sampled) return held_u_v_;
   const Measurement y = plant_.measure(t_s, plant_part(z));
   return limit_command(controller_.command(controller_part(z), y, reference_at(reference_, t_s)), limit_v_);
 }
@@ -22,17 +21,16 @@ void ClosedLoop::rhs(double t_s, std::span<const double> z, std::span<double> dz
   const std::size_t n = plant_.state_size();
   const std::size_t m = controller_.state_size();
   const auto xp = z.first(n);
-  const auto xc = z.subspan(n, m);
-  const auto dxc = dz.subspan(n, m);
-  double u_v = held_u_v_;
-  if (mode_ == ControlMode::continuous) {
-    const Measurement y = plant_.measure(t_s, xp);
-    const Reference r = reference_at(reference_, t_s);
-    u_v = controller_.limited_command_and_derivative(xc, y, r, limit_v_, dxc);
-  } else {
-    for (double& d : dxc) d = 0.0;
-  }
+  const Measurement y = plant_.measure(t_s, xp);
+  const Reference r = reference_at(reference_, t_s);
+  const double u_v = controller_.limited_command_and_derivative(z.subspan(n, m), y, r, limit_v_, dz.subspan(n, m));
   plant_.derivative(t_s, xp, u_v, dz.first(n));
+}
+
+void ClosedLoop::rhs_held(double t_s, std::span<const double> z, double held_u_v, std::span<double> dz) const noexcept {
+  const std::size_t n = plant_.state_size();
+  for (double& d : dz.subspan(n, controller_.state_size())) d = 0.0;
+  plant_.derivative(t_s, z.first(n), held_u_v, dz.first(n));
 }
 
 }  // namespace cats

@@ -40,7 +40,7 @@ class SampledMap {
     const std::size_t m = controller_.state_size();
     const auto xp = z.first(n);
     const Measurement y = plant_.measure(t_s_, xp);
-    const double u = limit_command(controller_.command(z.subspan(n, m), y, r_), limit_v_);
+    const double u = limit_command(controller_.sampled_command(z.subspan(n, m), y, r_, period_s_), limit_v_);
     std::copy(z.begin(), z.end(), out.begin());
     controller_.advance(out.subspan(n, m), y, r_, u, period_s_);
     const double applied = delay_ > 0 ? z[n + m] : u;
@@ -94,7 +94,6 @@ bool Linearization::marginal() const noexcept {
 }
 
 Linearization linearize(const ClosedLoop& loop, double t_s, std::span<const double> z, std::span<const double> scale) {
-  if (loop.mode() != ControlMode::continuous) throw std::invalid_argument("linearize needs a continuous-mode loop");
   const std::size_t n = z.size();
   Linearization lin;
   lin.t_s = t_s;
@@ -194,20 +193,18 @@ ScenarioLinearization linearize_scenario(const Scenario& scenario, const std::st
     throw ScenarioError(fmt::format(
         "control.delay_samples: the sampled linearisation needs a whole number of samples, got {}", delay));
   }
-  // The operating point: a continuous-control run with the sensors as configured.
-  // The loader gives the controllers the sample period in sampled mode only: mirror that.
+  // The operating point: a continuous-control run with the sensors as configured. The controller
+  // is the same object in both linearisations; only the sampled map gives it a sample period.
   Scenario sc = scenario;
   sc.sim.mode = ControlMode::continuous;
   sc.sim.sampling = SamplingEffects{};
-  sc.pid.sample_period_s = 0.0;
-  sc.dobapc.sample_period_s = 0.0;
   const auto plant = make_plant(sc);
   const auto controller = make_controller(sc, controller_name);
   ScenarioLinearization out;
   for (auto n : plant->state_names()) out.state_names.emplace_back(n);
   for (auto n : controller->state_names()) out.state_names.emplace_back(n);
   std::vector<double> z(plant->state_size() + controller->state_size());
-  const ClosedLoop loop(*plant, *controller, sc.reference_m, sc.sim.command_limit_v, ControlMode::continuous);
+  const ClosedLoop loop(*plant, *controller, sc.reference_m, sc.sim.command_limit_v);
   if (at_s > 0.0) {
     SimulationSettings settings = sc.sim;
     settings.duration_s = at_s;
@@ -227,16 +224,9 @@ ScenarioLinearization linearize_scenario(const Scenario& scenario, const std::st
   rs.displacement_resolution_m = 0.0;
   rs.pressure_resolution_pa = 0.0;
   const auto smooth_plant = make_plant(smooth);
-  const ClosedLoop smooth_loop(*smooth_plant, *controller, sc.reference_m, sc.sim.command_limit_v,
-                               ControlMode::continuous);
+  const ClosedLoop smooth_loop(*smooth_plant, *controller, sc.reference_m, sc.sim.command_limit_v);
   if (sampled) {
-    const auto sampled_controller = [&] {
-      Scenario s = sc;
-      s.pid.sample_period_s = sc.sim.sample_period_s;
-      s.dobapc.sample_period_s = sc.sim.sample_period_s;
-      return make_controller(s, controller_name);
-    }();
-    out.sampled = linearize_sampled(*smooth_plant, *sampled_controller, sc.reference_m, sc.sim.command_limit_v,
+    out.sampled = linearize_sampled(*smooth_plant, *controller, sc.reference_m, sc.sim.command_limit_v,
                                     sc.sim.sample_period_s, static_cast<int>(delay), at_s, z,
                                     smooth_loop.applied_command(at_s, z));
     out.state_names = out.sampled.state_names;

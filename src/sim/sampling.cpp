@@ -48,29 +48,30 @@ double GaussianNoise::next() noexcept {
   return radius * std::cos(angle);
 }
 
-double FilteredDifference::update(double x_m) noexcept {
-  if (!primed_) {
-    primed_ = true;
-    w_m_ = x_m;
+double FilteredDifference::update(DifferentiatorMemory& memory, double x_m) const noexcept {
+  if (!memory.primed) {
+    memory.primed = true;
+    memory.w_m = x_m;
     return 0.0;
   }
-  const double v = (x_m - w_m_) / (tau_ + ts_);
-  w_m_ = x_m - tau_ * v;
+  const double v = (x_m - memory.w_m) / (tau_ + ts_);
+  memory.w_m = x_m - tau_ * v;
   return v;
 }
 
-SensorChain::SensorChain(const SensorSettings& settings, std::uint64_t seed, double period_s) noexcept
-    : s_(settings), noise_(seed), diff_(settings.velocity_filter_time_constant_s, period_s) {}
+SensorChain::SensorChain(const SensorSettings& settings, double period_s) noexcept
+    : s_(settings), diff_(settings.velocity_filter_time_constant_s, period_s) {}
 
-Measurement SensorChain::sample(const Measurement& truth) noexcept {
-  const double nx = noise_.next(), nv = noise_.next(), n1 = noise_.next(), n2 = noise_.next();
+Measurement SensorChain::sample(SensorMemory& memory, const Measurement& truth) const noexcept {
+  GaussianNoise& noise = memory.noise;
+  const double nx = noise.next(), nv = noise.next(), n1 = noise.next(), n2 = noise.next();
   Measurement y = truth;
   y.x_m = quantise(truth.x_m + s_.displacement_noise_m * nx, s_.displacement_resolution_m);
   y.v_mps = truth.v_mps + s_.velocity_noise_mps * nv;
   const double lo = s_.pressure_range_min_pa, hi = s_.pressure_range_max_pa;
   y.p1_pa = adc(truth.p1_pa + s_.pressure_noise_pa * n1, s_.pressure_adc_bits, lo, hi);
   y.p2_pa = adc(truth.p2_pa + s_.pressure_noise_pa * n2, s_.pressure_adc_bits, lo, hi);
-  if (s_.velocity_source == VelocitySource::differentiated) y.v_mps = diff_.update(y.x_m);
+  if (s_.velocity_source == VelocitySource::differentiated) y.v_mps = diff_.update(memory.differentiator, y.x_m);
   return y;
 }
 
@@ -93,18 +94,30 @@ double DelayLine::pop() noexcept {
 }
 
 SampledIo::SampledIo(const SamplingEffects& effects, double period_s, double command_limit_v)
-    : sensors_(effects.sensors, effects.seed, period_s),
-      delay_(effects.delay_samples),
+    : sensors_(effects.sensors, period_s),
+      effects_(effects),
       delay_s_(effects.delay_samples * period_s),
-      dac_bits_(effects.dac_bits),
       limit_v_(command_limit_v) {}
 
-void SampledIo::submit(double t_s, double u_limited_v) noexcept {
-  delay_.push(t_s + delay_s_, dac(u_limited_v, dac_bits_, limit_v_));
+SampledLoopState SampledIo::initial_state() const {
+  return SampledLoopState{0.0, DelayLine(effects_.delay_samples), SensorMemory{GaussianNoise(effects_.seed), {}}};
 }
 
-double SampledIo::next_due_s() const noexcept {
-  return delay_.empty() ? std::numeric_limits<double>::infinity() : delay_.front_time_s();
+void SampledIo::submit(SampledLoopState& state, double t_s, double u_limited_v) const noexcept {
+  state.pending.push(t_s + delay_s_, dac(u_limited_v, effects_.dac_bits, limit_v_));
+}
+
+bool SampledIo::apply_due(SampledLoopState& state, double t_s) const noexcept {
+  bool any = false;
+  while (!state.pending.empty() && state.pending.front_time_s() <= t_s) {
+    state.held_u_v = state.pending.pop();
+    any = true;
+  }
+  return any;
+}
+
+double SampledIo::next_due_s(const SampledLoopState& state) noexcept {
+  return state.pending.empty() ? std::numeric_limits<double>::infinity() : state.pending.front_time_s();
 }
 
 }  // namespace cats

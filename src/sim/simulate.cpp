@@ -68,6 +68,24 @@ struct ScaledErrorChecker {
   }
 };
 
+// What the integrators advance: the continuous loop, or (sampled control) the plant under the
+// command held in the sampled loop's explicit state, read at every evaluation.
+struct LoopSystem {
+  const ClosedLoop& loop;
+  const SampledLoopState* sampled = nullptr;  // null: continuous control
+
+  [[nodiscard]] std::size_t size() const noexcept { return loop.size(); }
+  void rhs(double t_s, std::span<const double> z, std::span<double> dz) const noexcept {
+    if (sampled != nullptr) {
+      loop.rhs_held(t_s, z, sampled->held_u_v, dz);
+    } else {
+      loop.rhs(t_s, z, dz);
+    }
+  }
+  // Boost.Odeint system signature.
+  void operator()(const State& z, State& dz, double t_s) const noexcept { rhs(t_s, z, dz); }
+};
+
 using Dopri5 = odeint::runge_kutta_dopri5<State>;
 using ControlledDopri5 =
     odeint::controlled_runge_kutta<Dopri5, ScaledErrorChecker, odeint::default_step_adjuster<double, double>,
@@ -90,7 +108,7 @@ class Cvode {
   }
 
   // Returns an empty string or what failed.
-  std::string init(const ClosedLoop& loop, const State& z, const State& scale, const IntegratorSettings& s) {
+  std::string init(const LoopSystem& loop, const State& z, const State& scale, const IntegratorSettings& s) {
     loop_ = &loop;
     const auto n = static_cast<sunindextype>(z.size());
     if (SUNContext_Create(nullptr, &ctx_) != 0) return "SUNContext_Create failed";
@@ -160,7 +178,7 @@ class Cvode {
   void copy_in(const State& z) { std::copy(z.begin(), z.end(), N_VGetArrayPointer(y_)); }
   void copy_out(State& z) const { std::copy_n(N_VGetArrayPointer(y_), z.size(), z.begin()); }
 
-  const ClosedLoop* loop_ = nullptr;
+  const LoopSystem* loop_ = nullptr;
   SUNContext ctx_ = nullptr;
   N_Vector y_ = nullptr;
   N_Vector abs_ = nullptr;
@@ -174,7 +192,7 @@ class Cvode {
 
 class Run {
  public:
-  Run(const ClosedLoop& loop, const SimulationSettings& s) : loop_(loop), s_(s) {}
+  Run(const LoopSystem& system, const SimulationSettings& s) : system_(system), loop_(system.loop), s_(s) {}
 
   // Checks z after an accepted step; fills error_ when the run must stop.
   bool healthy(double t, const State& z) {
@@ -218,7 +236,7 @@ class Run {
     const auto n = static_cast<std::size_t>(std::max(1.0, std::ceil(span / s_.integrator.step_s * (1.0 - 1e-9))));
     const double dt = span / static_cast<double>(n);
     for (std::size_t i = 1; i <= n; ++i) {
-      rk4_.do_step(loop_, z, t, dt);
+      rk4_.do_step(system_, z, t, dt);
       t = i == n ? t_end : t0 + static_cast<double>(i) * dt;
       ++steps_;
       if (!healthy(t, z)) return false;
@@ -233,7 +251,7 @@ class Run {
       const bool landing = dt_ >= remaining;
       double dt = landing ? remaining : dt_;
       double t_try = t;
-      const auto result = dopri5_.try_step(loop_, z, t_try, dt);
+      const auto result = dopri5_.try_step(system_, z, t_try, dt);
       if (result == odeint::success) {
         t = landing ? t_end : t_try;
         if (!landing) dt_ = std::min(dt, max_step);
@@ -256,7 +274,7 @@ class Run {
   }
 
   bool init_cvode(const State& z, const State& scale) {
-    error_ = cvode_.init(loop_, z, scale, s_.integrator);
+    error_ = cvode_.init(system_, z, scale, s_.integrator);
     return error_.empty();
   }
 
@@ -277,6 +295,7 @@ class Run {
   }
 
  private:
+  const LoopSystem& system_;
   const ClosedLoop& loop_;
   const SimulationSettings& s_;
   odeint::runge_kutta4<State> rk4_;
@@ -329,7 +348,12 @@ SimulationResult simulate(const Plant& plant, const Controller& controller, cons
   validate(settings);
   const auto wall_start = std::chrono::steady_clock::now();
   const bool sampled = settings.mode == ControlMode::sampled;
-  ClosedLoop loop(plant, controller, reference_m, settings.command_limit_v, settings.mode);
+  const ClosedLoop loop(plant, controller, reference_m, settings.command_limit_v);
+  // Sampled control's memory outside plant and controller (sampling.hpp); unused if continuous.
+  const double ts = settings.sample_period_s;
+  const SampledIo io(settings.sampling, ts, settings.command_limit_v);
+  SampledLoopState sampled_state = io.initial_state();
+  const LoopSystem system{loop, sampled ? &sampled_state : nullptr};
 
   const std::size_t n = plant.state_size();
   const std::size_t m = controller.state_size();
@@ -350,18 +374,16 @@ SimulationResult simulate(const Plant& plant, const Controller& controller, cons
   traj.values.reserve(outputs.size() * traj.columns.size());
   std::vector<double> signal_values(signal_names.size());
 
-  Run run(loop, settings);
+  Run run(system, settings);
   run.set_names(result.state_names);
   if (settings.integrator.method == IntegratorMethod::dopri5) run.init_dopri5(scale);
   bool ok = settings.integrator.method != IntegratorMethod::cvode || run.init_cvode(z, scale);
 
-  const double ts = settings.sample_period_s;
   const double eps = 1e-9 * std::min(settings.output_period_s, sampled ? ts : settings.output_period_s);
   double t = 0.0;
   std::size_t next_output = 0;
   std::size_t next_sample = 0;
-  double held_u_v = 0.0;  // the limited command of the last sample, before DAC and delay
-  SampledIo io(settings.sampling, ts, settings.command_limit_v);  // sampling.hpp; idle if continuous
+  double u_sample_v = 0.0;  // the limited command of this sample, before DAC and delay
   std::vector<double> breaks = plant.breakpoints_s();
   std::sort(breaks.begin(), breaks.end());
   std::size_t next_break = 0;
@@ -387,20 +409,17 @@ SimulationResult simulate(const Plant& plant, const Controller& controller, cons
       r = reference_at(reference_m, t);
     }
     if (at_sample) {
-      y_sensed = io.sense(y);
-      held_u_v = limit_command(controller.command(xc_const, y_sensed, r), settings.command_limit_v);
-      if (!run.command_finite(t, held_u_v, z)) {
+      y_sensed = io.sense(sampled_state, y);
+      u_sample_v = limit_command(controller.sampled_command(xc_const, y_sensed, r, ts), settings.command_limit_v);
+      if (!run.command_finite(t, u_sample_v, z)) {
         ok = false;
         break;
       }
-      io.submit(t, held_u_v);
+      io.submit(sampled_state, t, u_sample_v);
     }
-    if (sampled && io.due(t + eps)) {
-      while (io.due(t + eps)) loop.hold(io.take());
-      run.discontinuity();
-    }
+    if (sampled && io.apply_due(sampled_state, t + eps)) run.discontinuity();
     if (at_output) {
-      const double u = loop.applied_command(t, z);
+      const double u = sampled ? sampled_state.held_u_v : loop.applied_command(t, z);
       controller.signals(xc_const, y, r, signal_values);
       for (double v : {t, r.x_m, y.x_m, y.v_mps, y.p1_pa, y.p2_pa, u, plant.load_torque_nm(t), y.x_m - r.x_m}) {
         traj.values.push_back(v);
@@ -411,7 +430,7 @@ SimulationResult simulate(const Plant& plant, const Controller& controller, cons
     }
     if (at_sample) {
       std::span<double> xc(z.data() + n, m);
-      controller.advance(xc, y_sensed, r, held_u_v, ts);
+      controller.advance(xc, y_sensed, r, u_sample_v, ts);
       ++next_sample;
       run.discontinuity();
     }
@@ -420,7 +439,8 @@ SimulationResult simulate(const Plant& plant, const Controller& controller, cons
     if (sampled) {
       t_next = std::min(t_next, static_cast<double>(next_sample) * ts);
       // A delayed command lands between samples; one that lands on a sample is applied there.
-      if (io.next_due_s() < t_next - eps) t_next = io.next_due_s();
+      const double due = SampledIo::next_due_s(sampled_state);
+      if (due < t_next - eps) t_next = due;
     }
     if (next_break < breaks.size() && breaks[next_break] < t_next - eps) t_next = breaks[next_break];
     switch (settings.integrator.method) {

@@ -2,7 +2,11 @@
 // The controller interface. A controller's memory (integrals, observer and adaptation states)
 // is explicit state owned by the simulator, so the same controller runs
 //  - continuous: its state integrated together with the plant (as the paper's analysis assumes),
-//  - sampled: command() and advance() called every sample period, u held in between (ZOH).
+//  - sampled: sampled_command() and advance() called every sample period Ts, u held in between (ZOH).
+// The simulator gives the mode by the calls it makes and the period as their argument: it is the
+// only way a controller learns either (nothing about the sampling is stored in its parameters),
+// so one controller object runs in both modes and at any period, and a continuous-mode call
+// (command, derivative, the linearisation's right-hand side) never depends on a sample period.
 // A controller sees only Measurement (sensors) and Reference, never the load or the damping.
 #include <array>
 #include <cassert>
@@ -41,9 +45,18 @@ class Controller {
   // Typical magnitude of each memory state, for the integrator's error control.
   virtual void state_scale(std::span<double> scale) const noexcept = 0;
 
-  // The valve command (V) before the simulator limits it to the valve's input range.
+  // Continuous mode: the valve command (V) before the simulator limits it to the valve's input range.
   [[nodiscard]] virtual double command(std::span<const double> xc, const Measurement& y,
                                        const Reference& r) const noexcept = 0;
+
+  // Sampled mode: the command at the sample y of a loop sampled every period_s, before the limit.
+  // The default is command(): a controller whose discrete law has a part that needs the current
+  // sample and the period (PID's backward-Euler and Tustin integral, dobapc's zoh observer rate)
+  // overrides it.
+  [[nodiscard]] virtual double sampled_command(std::span<const double> xc, const Measurement& y,
+                                               const Reference& r, double /*period_s*/) const noexcept {
+    return command(xc, y, r);
+  }
 
   // Continuous-time memory dynamics. u_applied_v is the limited command the valve receives.
   virtual void derivative(std::span<const double> xc, const Measurement& y, const Reference& r,
@@ -56,8 +69,8 @@ class Controller {
                                                 const Reference& r, double limit_v,
                                                 std::span<double> dxc) const noexcept;
 
-  // Sampled mode: advance the memory over one sample period from the sample at y.
-  // Default: forward Euler on derivative().
+  // Sampled mode: advance the memory over one sample period_s from the sample at y, u_applied_v
+  // being the limited sampled_command(). Default: forward Euler on derivative().
   virtual void advance(std::span<double> xc, const Measurement& y, const Reference& r,
                        double u_applied_v, double period_s) const noexcept;
 

@@ -60,10 +60,7 @@ struct DobapcParams {
   // 1 bar is our assumption; the ±10 V valve limit bounds u anyway.
   double min_valve_pressure_drop_pa = 1e5;
   AccelerationSource acceleration = AccelerationSource::observer;
-  DobapcDiscretisation discretisation = DobapcDiscretisation::euler;
-  // The sample period of sampled mode, 0 in continuous mode (the scenario loader sets it);
-  // zoh needs it in command() as well as in advance().
-  double sample_period_s = 0.0;
+  DobapcDiscretisation discretisation = DobapcDiscretisation::euler;  // sampled mode only
   // The controller's nominal model (Table 1 by default, the plant's values in a scenario).
   ReducedParams model;
 };
@@ -94,6 +91,9 @@ class Dobapc final : public Controller {
                   double u_applied_v, std::span<double> dxc) const noexcept override;
   double limited_command_and_derivative(std::span<const double> xc, const Measurement& y, const Reference& r,
                                         double limit_v, std::span<double> dxc) const noexcept override;
+  // zoh: the command with α_d in ẏ3; euler: command().
+  [[nodiscard]] double sampled_command(std::span<const double> xc, const Measurement& y, const Reference& r,
+                                       double period_s) const noexcept override;
   // Forward Euler on the (zoh: α_d-modified) rates, then T̂ (and B̂ if bounded) put back inside
   // their bounds so that the projection eq. (12) holds after a discrete update too.
   void advance(std::span<double> xc, const Measurement& y, const Reference& r, double u_applied_v,
@@ -105,22 +105,24 @@ class Dobapc final : public Controller {
   // The kSignalNames values of one evaluation.
   static void write_signals(const Terms& k, std::span<const double> xc, std::span<double> out) noexcept;
 
-  [[nodiscard]] Terms terms(std::span<const double> xc, const Measurement& y, const Reference& r) const noexcept;
+  // The continuous law's terms; gain_ratio = α_d/α (observer_gain_ratio) gives the zoh law's.
+  [[nodiscard]] Terms terms(std::span<const double> xc, const Measurement& y, const Reference& r,
+                            double gain_ratio = 1.0) const noexcept;
   // The same with ẋ2 in ẏ3 given explicitly: with the true acceleration this is the controller
   // of the paper's proof (eq. 25 holds exactly); tests use it as an oracle.
   [[nodiscard]] Terms terms_with_acceleration(std::span<const double> xc, const Measurement& y, const Reference& r,
-                                              double x2_dot) const noexcept;
+                                              double x2_dot, double gain_ratio = 1.0) const noexcept;
   [[nodiscard]] const DobapcParams& params() const noexcept { return p_; }
   [[nodiscard]] double t_min_nm() const noexcept { return t_min_; }
   [[nodiscard]] double t_max_nm() const noexcept { return t_max_; }
-  // α_d/α: 1 for euler or in continuous mode, (1 − e^{−αTs})/(αTs) for zoh.
-  [[nodiscard]] double observer_gain_ratio() const noexcept { return rho_; }
+  // α_d/α in a loop sampled every period_s: (1 − e^{−αTs})/(αTs) for zoh, 1 for euler (and in
+  // continuous mode, which never asks).
+  [[nodiscard]] double observer_gain_ratio(double period_s) const noexcept;
 
  private:
   DobapcParams p_;
   double t_min_, t_max_;
   double b_min_, b_max_;
-  double rho_ = 1.0;
 };
 
 // ±2·A·L·(Ps − P2): the default bound of T̂.

@@ -13,7 +13,8 @@
 // The state holds S_k = I_k + c·Ts·e_k (c = 0, 1, 1/2 resp.), so that advance() is the same
 // S += Ts·e for all three and command() adds the part that needs the current sample.
 // S starts at 0, i.e. I_0 = −c·Ts·e_0: zero whenever the run starts on its reference, as every
-// shipped scenario does.
+// shipped scenario does. Ts is the argument of sampled_command() and advance(); command() and
+// derivative() are the continuous law (Ts = 0 in the formulas above).
 // Optional anti-windup by conditional integration (the integral stops while the command is
 // limited and e would drive it further); off by default so that eq. (29) is what runs.
 #include <array>
@@ -33,9 +34,6 @@ struct PidParams {
   PidDiscretisation discretisation = PidDiscretisation::euler;
   DerivativeSource derivative_source = DerivativeSource::measured;
   double derivative_filter_time_constant_s = 1e-3;  // τ; may be 0 in sampled mode only
-  // The sample period the sampled loop will call advance() with; 0 means continuous mode.
-  // The scenario loader sets it from [control]; command() needs it for the current-sample parts.
-  double sample_period_s = 0.0;
   // w(0): the differentiator starts settled at the initial position (scenario [initial] x_m).
   double initial_position_m = 0.0;
 };
@@ -58,16 +56,27 @@ class Pid final : public Controller {
                                const Reference& r) const noexcept override;
   void derivative(std::span<const double> xc, const Measurement& y, const Reference& r,
                   double u_applied_v, std::span<double> dxc) const noexcept override;
+  [[nodiscard]] double sampled_command(std::span<const double> xc, const Measurement& y, const Reference& r,
+                                       double period_s) const noexcept override;
   void advance(std::span<double> xc, const Measurement& y, const Reference& r, double u_applied_v,
                double period_s) const noexcept override;
 
   [[nodiscard]] bool filtered() const noexcept;
-  // The velocity the derivative term uses (m/s): measured, or the differentiator's output.
-  [[nodiscard]] double velocity_mps(std::span<const double> xc, const Measurement& y) const noexcept;
+  // The velocity the derivative term uses (m/s): measured, or the differentiator's output, in
+  // continuous mode (period_s = 0) or sampled every period_s.
+  [[nodiscard]] double velocity_mps(std::span<const double> xc, const Measurement& y,
+                                    double period_s = 0.0) const noexcept;
   [[nodiscard]] const PidParams& params() const noexcept { return p_; }
 
  private:
   PidParams p_;
+
+  // eq. (29) with the current-sample part c·Ts·e of the integral; period_s = 0: continuous.
+  [[nodiscard]] double command_at(std::span<const double> xc, const Measurement& y, const Reference& r,
+                                  double period_s) const noexcept;
+  // ∫e's rate, zeroed by anti-windup while the command (of the same mode) is limited.
+  [[nodiscard]] double integral_rate(std::span<const double> xc, const Measurement& y, const Reference& r,
+                                     double u_applied_v, double period_s) const noexcept;
 };
 
 }  // namespace cats

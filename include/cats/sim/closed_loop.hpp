@@ -1,5 +1,8 @@
 #pragma once
 // The closed loop as one right-hand side: z = [plant state, controller memory].
+// Continuous control: rhs() integrates the controller's memory with the plant. Sampled control:
+// between samples the plant runs under the held command, which is not part of the loop but of the
+// sampled loop's own explicit state (SampledLoopState, sampling.hpp), given to rhs_held().
 #include <span>
 #include <vector>
 
@@ -18,9 +21,8 @@ enum class ControlMode { continuous, sampled };
 
 class ClosedLoop {
  public:
-  ClosedLoop(const Plant& plant, const Controller& controller, const Signal& reference_m,
-             double command_limit_v, ControlMode mode)
-      : plant_(plant), controller_(controller), reference_(reference_m), limit_v_(command_limit_v), mode_(mode) {}
+  ClosedLoop(const Plant& plant, const Controller& controller, const Signal& reference_m, double command_limit_v)
+      : plant_(plant), controller_(controller), reference_(reference_m), limit_v_(command_limit_v) {}
 
   [[nodiscard]] std::size_t size() const noexcept { return plant_.state_size() + controller_.state_size(); }
   [[nodiscard]] std::size_t plant_size() const noexcept { return plant_.state_size(); }
@@ -35,34 +37,30 @@ class ClosedLoop {
   void initial_state(std::span<double> z) const noexcept;
   void state_scale(std::span<double> scale) const noexcept;
 
-  // The command the valve receives at (t, z): in continuous mode the controller's limited
-  // output, in sampled mode the held sample.
+  // Continuous control: the command the valve receives at (t, z), the controller's limited output.
   [[nodiscard]] double applied_command(double t_s, std::span<const double> z) const noexcept;
 
-  // dz/dt. In sampled mode the controller memory is frozen between samples.
+  // Continuous control: dz/dt.
   void rhs(double t_s, std::span<const double> z, std::span<double> dz) const noexcept;
 
-  // Boost.Odeint system signature.
+  // Sampled control between samples: the plant under the held command, the controller memory frozen.
+  void rhs_held(double t_s, std::span<const double> z, double held_u_v, std::span<double> dz) const noexcept;
+
+  // Boost.Odeint system signature (continuous control).
   void operator()(const std::vector<double>& z, std::vector<double>& dz, double t_s) const noexcept {
     rhs(t_s, z, dz);
   }
-
-  // Sampled mode: the command held until the next sample.
-  void hold(double u_v) noexcept { held_u_v_ = u_v; }
 
   [[nodiscard]] const Plant& plant() const noexcept { return plant_; }
   [[nodiscard]] const Controller& controller() const noexcept { return controller_; }
   [[nodiscard]] const Signal& reference() const noexcept { return reference_; }
   [[nodiscard]] double command_limit_v() const noexcept { return limit_v_; }
-  [[nodiscard]] ControlMode mode() const noexcept { return mode_; }
 
  private:
   const Plant& plant_;
   const Controller& controller_;
   const Signal& reference_;
   double limit_v_;
-  ControlMode mode_;
-  double held_u_v_ = 0.0;
 };
 
 }  // namespace cats

@@ -33,7 +33,7 @@ struct Linearization {
   [[nodiscard]] bool marginal() const noexcept;
 };
 
-// Linearises loop (which must be in continuous mode) about z at time t_s. Each state is perturbed
+// Linearises the continuous loop about z at time t_s. Each state is perturbed
 // by ±1e-6 of max(|z_i|, scale_i).
 [[nodiscard]] Linearization linearize(const ClosedLoop& loop, double t_s, std::span<const double> z,
                                       std::span<const double> scale);
@@ -43,7 +43,8 @@ struct Linearization {
 // integer computation delay of d samples:
 //   z_k = [x_p, x_c, q_1 … q_d]      plant state, controller memory, the commands computed but not
 //                                    yet applied (q_1 the oldest, applied over this period)
-//   y_k = measure(t_k, x_p), u_k = limit(command(x_c, y_k, r(t_k))), x_c ← advance(x_c, y_k, r_k, u_k, Ts)
+//   y_k = measure(t_k, x_p), u_k = limit(sampled_command(x_c, y_k, r(t_k), Ts)),
+//   x_c ← advance(x_c, y_k, r_k, u_k, Ts)
 //   x_p ← the plant integrated over [t_k, t_k + Ts] with q_1 held (u_k itself when d = 0)
 //   q ← [q_2 … q_d, u_k]
 // The plant is integrated by RK4 in equal steps of at most 1 µs (a smooth map to difference).

@@ -68,18 +68,28 @@ class GaussianNoise {
   bool has_spare_ = false;
 };
 
-// The discrete differentiator above, one memory value w (m).
+// The discrete differentiator's memory: w (m), and whether the first sample has set it.
+struct DifferentiatorMemory {
+  double w_m = 0.0;
+  bool primed = false;
+};
+
+// The discrete differentiator above; its memory is the caller's.
 class FilteredDifference {
  public:
   FilteredDifference(double time_constant_s, double period_s) noexcept : tau_(time_constant_s), ts_(period_s) {}
   // Velocity estimate (m/s) at the sample with position x_m; the first call primes w = x and
   // returns 0 (the machine starts at rest: our assumption).
-  [[nodiscard]] double update(double x_m) noexcept;
+  [[nodiscard]] double update(DifferentiatorMemory& memory, double x_m) const noexcept;
 
  private:
   double tau_, ts_;
-  double w_m_ = 0.0;
-  bool primed_ = false;
+};
+
+// The sensors' memory between samples: the noise generator and the differentiator.
+struct SensorMemory {
+  GaussianNoise noise;
+  DifferentiatorMemory differentiator;
 };
 
 // The sensor chain at the sample instants: noise (always four draws per sample, in the order
@@ -87,12 +97,11 @@ class FilteredDifference {
 // differentiator if the velocity is not measured.
 class SensorChain {
  public:
-  SensorChain(const SensorSettings& settings, std::uint64_t seed, double period_s) noexcept;
-  [[nodiscard]] Measurement sample(const Measurement& truth) noexcept;
+  SensorChain(const SensorSettings& settings, double period_s) noexcept;
+  [[nodiscard]] Measurement sample(SensorMemory& memory, const Measurement& truth) const noexcept;
 
  private:
   SensorSettings s_;
-  GaussianNoise noise_;
   FilteredDifference diff_;
 };
 
@@ -114,24 +123,37 @@ class DelayLine {
   std::size_t head_ = 0, count_ = 0;
 };
 
-// Everything a sampled loop puts between plant and controller: sense() at each sample, submit()
-// the limited command, then apply every command due by now (due(), take()).
+// Everything a sampled loop remembers outside the plant and the controller memory, as one value
+// the simulator owns: the command the valve holds, the commands computed but not yet applied, and
+// the sensors' memory. The continuous loop (ClosedLoop::rhs, the linearisation) sees none of it.
+struct SampledLoopState {
+  double held_u_v = 0.0;  // the command the valve receives until the next application (V)
+  DelayLine pending;      // (application time, DAC(u)) in order
+  SensorMemory sensors;
+};
+
+// What a sampled loop puts between plant and controller, as rules on a SampledLoopState: sense()
+// at each sample, submit() the limited command, then apply_due() every command due by now.
 class SampledIo {
  public:
   SampledIo(const SamplingEffects& effects, double period_s, double command_limit_v);
-  [[nodiscard]] Measurement sense(const Measurement& truth) noexcept { return sensors_.sample(truth); }
+  // The state at t = 0: nothing held (0 V) or queued, the noise generator seeded, the
+  // differentiator unprimed.
+  [[nodiscard]] SampledLoopState initial_state() const;
+  [[nodiscard]] Measurement sense(SampledLoopState& state, const Measurement& truth) const noexcept {
+    return sensors_.sample(state.sensors, truth);
+  }
   // Queues DAC(u_v) for t_s + d·Ts.
-  void submit(double t_s, double u_limited_v) noexcept;
-  [[nodiscard]] bool due(double t_s) const noexcept { return !delay_.empty() && delay_.front_time_s() <= t_s; }
-  [[nodiscard]] double take() noexcept { return delay_.pop(); }
+  void submit(SampledLoopState& state, double t_s, double u_limited_v) const noexcept;
+  // Moves every command due by t_s into held_u_v (the last one wins); true if any was.
+  bool apply_due(SampledLoopState& state, double t_s) const noexcept;
   // The next application instant, or +∞ when nothing is waiting.
-  [[nodiscard]] double next_due_s() const noexcept;
+  [[nodiscard]] static double next_due_s(const SampledLoopState& state) noexcept;
 
  private:
   SensorChain sensors_;
-  DelayLine delay_;
+  SamplingEffects effects_;
   double delay_s_;
-  int dac_bits_;
   double limit_v_;
 };
 
