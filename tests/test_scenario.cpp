@@ -52,7 +52,7 @@ void expect_paper(const Scenario& sc) {
   EXPECT_EQ(sc.load_lever_arm_m, 5.0);
   EXPECT_EQ(sc.reference_m.eval(3.0).value, 0.0);  // x_d = 0
   EXPECT_EQ(sc.controller, "pid");
-  EXPECT_EQ(sc.sim.mode);
+  EXPECT_EQ(sc.sim.mode, ControlMode::continuous);
   EXPECT_EQ(sc.sim.duration_s, 10.0);
   EXPECT_EQ(sc.sim.command_limit_v, 10.0);  // section 4: [-10, 10] V
   // eq. (29)
