@@ -78,16 +78,20 @@ std::string table(const Scenario& sc, const std::vector<RunOutput>& runs, bool m
   }
   std::vector<std::string> wall = {"wall time (s)"};
   std::vector<std::string> done = {"complete"};
+  std::vector<std::string> spec = {"spec (docs/spec.md)"};
   for (const RunOutput& r : runs) {
     wall.push_back(fmt::format("{:.3f}", r.result.wall_time_s));
     done.push_back(r.result.complete ? "yes" : fmt::format("NO (t = {:.4g} s)", r.result.end_time_s));
+    spec.push_back(r.spec.pass ? "pass" : fmt::format("FAIL: {}", violated_keys(r.spec)));
   }
   if (paper) {
     wall.emplace_back("-");
     done.emplace_back("-");
+    spec.emplace_back("-");
   }
   body.push_back(wall);
   body.push_back(done);
+  body.push_back(spec);
 
   std::vector<std::size_t> width(head.size());
   for (std::size_t c = 0; c < head.size(); ++c) {

@@ -32,6 +32,7 @@ struct Options {
   std::string out;
   std::uint64_t max_runs = kDefaultMaxRuns;
   bool allow_failures = false;
+  bool require_pass = false;
   bool no_figures = false;
 };
 
@@ -77,6 +78,8 @@ FigureReport write_plot(const std::filesystem::path& dir, const SweepSpec& spec,
     bool flat = false;   // the x key does not apply to this controller
     std::map<std::size_t, double> worst;  // x index → worst value (display unit)
     std::set<std::size_t> failed;         // x index with a failed seed
+    std::map<std::size_t, std::pair<std::size_t, std::size_t>> spec;  // x index → (runs failing the spec, runs)
+    std::map<std::size_t, std::set<std::string>> violated;            // x index → the keys they violate
   };
   std::vector<Curve> curves;
   for (const SweepRow& row : rows) {
@@ -94,7 +97,7 @@ FigureReport write_plot(const std::filesystem::path& dir, const SweepSpec& spec,
     if (flat) label += fmt::format(" (any {})", xaxis.key);
     auto c = std::find_if(curves.begin(), curves.end(), [&](const Curve& k) { return k.label == label; });
     if (c == curves.end()) {
-      curves.push_back({label, row.controller, others, flat, {}, {}});
+      curves.push_back({label, row.controller, others, flat, {}, {}, {}, {}});
       c = curves.end() - 1;
     }
     const auto it = std::find_if(row.metrics.begin(), row.metrics.end(), [&](const auto& kv) { return kv.first == o.metric; });
@@ -102,6 +105,12 @@ FigureReport write_plot(const std::filesystem::path& dir, const SweepSpec& spec,
                                                                             row.values[x_index]) - xaxis.values.begin());
     const std::size_t last = flat ? xaxis.values.size() : first + 1;
     for (std::size_t xi = first; xi < last; ++xi) {
+      auto& [spec_failed, spec_runs] = c->spec[xi];
+      ++spec_runs;
+      if (!row.ran || !row.spec.pass) ++spec_failed;
+      std::set<std::string>& keys = c->violated[xi];
+      if (!row.ran) keys.insert("not run");
+      for (const SpecViolation& v : row.spec.violations) keys.insert(v.key);
       if (!row.complete || it == row.metrics.end()) {
         c->failed.insert(xi);
         continue;
@@ -115,7 +124,8 @@ FigureReport write_plot(const std::filesystem::path& dir, const SweepSpec& spec,
   }
   const std::string ylabel = unit.name.empty() ? o.metric : fmt::format("{} ({})", o.metric, unit.name);
 
-  // summary.md: the plotted values as a table, "failed" where a run did not complete.
+  // summary.md: the plotted values as a table, "failed" where a run did not complete; each cell
+  // then says whether its runs pass the spec: "pass", or "**fail** (n of m: violated keys)".
   std::string md = fmt::format("{}, worst over {} seed(s), against {}\n\n| {} |", ylabel, spec.seeds, xaxis.key, xaxis.key);
   for (const Curve& c : curves) md += fmt::format(" {} |", c.label);
   md += "\n|---|";
@@ -124,7 +134,15 @@ FigureReport write_plot(const std::filesystem::path& dir, const SweepSpec& spec,
   for (std::size_t xi = 0; xi < xaxis.values.size(); ++xi) {
     md += fmt::format("| {} |", xaxis.values[xi]);
     for (const Curve& c : curves) {
-      md += c.worst.count(xi) ? fmt::format(" {:.4g} |", c.worst.at(xi)) : std::string(c.failed.count(xi) ? " failed |" : " |");
+      std::string verdict;
+      if (const auto s = c.spec.find(xi); s != c.spec.end()) {
+        const auto& [spec_failed, spec_runs] = s->second;
+        verdict = spec_failed == 0 ? " pass"
+                                   : fmt::format(" **fail** ({} of {}: {})", spec_failed, spec_runs,
+                                                 fmt::join(c.violated.at(xi), ", "));
+      }
+      md += c.worst.count(xi) ? fmt::format(" {:.4g}{} |", c.worst.at(xi), verdict)
+                              : std::string(c.failed.count(xi) ? " failed" + verdict + " |" : " |");
     }
     md += "\n";
   }
@@ -258,8 +276,11 @@ void cmd_sweep(const Options& o) {
       bar(static_cast<double>(done) / static_cast<double>(total));
     });
   }
-  std::size_t failed = 0;
-  for (const auto& r : rows) failed += r.complete ? 0 : 1;
+  std::size_t failed = 0, spec_failed = 0;
+  for (const auto& r : rows) {
+    failed += r.complete ? 0 : 1;
+    spec_failed += r.ran && r.spec.pass ? 0 : 1;
+  }
   std::string csv = sweep_csv(spec, rows);
   const int stop = stop_requested();
   if (stop != 0) {  // a signal: the runs still going stopped, and those not started ran no further than t = 0
@@ -285,12 +306,17 @@ void cmd_sweep(const Options& o) {
     }
   });
   tx.commit();
-  std::cout << fmt::format("{} runs, {} complete, {} failed; results in {}\n", rows.size(), rows.size() - failed,
-                           failed, dir.string());
+  std::cout << fmt::format("{} runs, {} complete, {} failed; {} pass the spec, {} fail it; results in {}\n",
+                           rows.size(), rows.size() - failed, failed, rows.size() - spec_failed, spec_failed,
+                           dir.string());
   if (failed > 0 && !o.allow_failures) {
     std::cerr << fmt::format("cats: {} of {} runs failed (their errors are in sweep.csv); exit status {} "
                              "(--allow-failures: 0)\n", failed, rows.size(), kExitDiverged);
     exit_status() = kExitDiverged;
+  } else if (spec_failed > 0 && o.require_pass && stop == 0) {
+    std::cerr << fmt::format("cats: {} of {} runs fail the spec (sweep.csv: spec_violations); exit status {} "
+                             "(--require-pass)\n", spec_failed, rows.size(), kExitSpecFailed);
+    exit_status() = kExitSpecFailed;
   }
 }
 
@@ -321,6 +347,9 @@ void register_sweep(CLI::App& app) {
       ->check(positive_integer());
   cmd->add_flag("--allow-failures", o.allow_failures,
                 "Exit 0 even when runs failed (default: exit 3 if any run did not complete)");
+  cmd->add_flag("--require-pass", o.require_pass,
+                fmt::format("Exit {} when any run fails the scenario's [spec] (docs/spec.md); a run that did not "
+                            "complete exits 3 first, unless --allow-failures", kExitSpecFailed));
   cmd->add_flag("--no-figures", o.no_figures, "Write sweep.csv and summary.md only: no gnuplot plot");
   add_progress_options(cmd);
   cmd->callback([] { guarded([] { cmd_sweep(o); }); });

@@ -14,11 +14,13 @@ namespace cats::cli {
 
 // Exit codes: 0 success, 2 invalid input (nothing written), 3 the simulation diverged (partial
 // results written and marked incomplete), 4 other failure (e.g. a write failed: the previous
-// result is left as it was), 128 + the signal when stopped by SIGINT (130) or SIGTERM (143)
+// result is left as it was), 5 every run completed but one fails its scenario's [spec] (`cats
+// sweep --require-pass` only; all results written), 128 + the signal when stopped by SIGINT (130) or SIGTERM (143)
 // (partial results written and marked incomplete).
 inline constexpr int kExitInvalidInput = 2;
 inline constexpr int kExitDiverged = 3;
 inline constexpr int kExitFailure = 4;
+inline constexpr int kExitSpecFailed = 5;
 inline constexpr int kExitSignalBase = 128;
 
 void register_run(CLI::App& app);

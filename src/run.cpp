@@ -9,6 +9,9 @@ RunOutput run_scenario(const Scenario& scenario, const std::string& controller, 
   out.controller = controller;
   out.result = simulate(*plant, *ctrl, scenario.reference_m, scenario.sim, progress);
   out.metrics = compute_metrics(out.result.trajectory, kBaseColumns, scenario.sim);
+  const SpecContext context{scenario.reduced.tank_pressure_pa, scenario.reduced.supply_pressure_pa, out.result.complete,
+                            out.result.end_time_s, scenario.sim.duration_s};
+  out.spec = evaluate_spec(out.result.trajectory, out.metrics, scenario.sim, scenario.spec, context);
   return out;
 }
 

@@ -226,6 +226,7 @@ std::vector<SweepRow> run_sweep(const SweepSpec& spec, unsigned jobs, const Swee
           row.end_time_s = out.result.end_time_s;
           row.steps = out.result.steps;
           row.metrics = std::move(out.metrics);
+          row.spec = std::move(out.spec);
           row.wall_time_s = out.result.wall_time_s;
         } catch (const std::exception& e) {
           row.error = e.what();
@@ -259,7 +260,7 @@ std::string sweep_csv(const SweepSpec& spec, const std::vector<SweepRow>& rows) 
   for (const auto& axis : spec.axes) text += axis.key + ",";
   text += "seed,controller,complete,error,end_time_s,integrator_steps";
   for (const auto& m : metrics) text += "," + m;
-  text += ",wall_time_s\n";
+  text += ",spec_pass,spec_violation,spec_violations,wall_time_s\n";
   for (const SweepRow& row : rows) {
     for (const auto& v : row.values) text += (v.empty() ? std::string() : csv_quote(v)) + ",";
     text += fmt::format("{},{},{},{},", row.seed, row.controller, row.complete ? "true" : "false", csv_quote(row.error));
@@ -272,6 +273,12 @@ std::string sweep_csv(const SweepSpec& spec, const std::vector<SweepRow>& rows) 
       text += ',';
       const auto it = std::find_if(row.metrics.begin(), row.metrics.end(), [&](const auto& kv) { return kv.first == m; });
       if (it != row.metrics.end()) text += fmt::format("{}", it->second);
+    }
+    if (row.ran) {
+      text += fmt::format(",{},{},{}", row.spec.pass ? "true" : "false", row.spec.violation,
+                          csv_quote(violated_keys(row.spec, ";")));
+    } else {
+      text += ",,,";
     }
     text += row.ran ? fmt::format(",{}\n", row.wall_time_s) : ",\n";
   }

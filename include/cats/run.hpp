@@ -4,6 +4,7 @@
 
 #include "cats/scenario/scenario.hpp"
 #include "cats/sim/metrics.hpp"
+#include "cats/sim/spec.hpp"
 
 namespace cats {
 
@@ -11,6 +12,7 @@ struct RunOutput {
   std::string controller;
   SimulationResult result;
   Metrics metrics;
+  SpecResult spec;  // the run judged by the scenario's [spec] (docs/spec.md)
 };
 
 // Number of trajectory columns before the controller's own signals.

@@ -53,6 +53,7 @@ struct SweepRow {
   double end_time_s = 0.0;
   std::size_t steps = 0;
   Metrics metrics;
+  SpecResult spec;  // meaningful when ran
   double wall_time_s = 0.0;  // the only column that depends on the machine and on --jobs
 };
 
@@ -78,7 +79,8 @@ using SweepProgressFn = std::function<void(std::size_t done, std::size_t total)>
 [[nodiscard]] std::vector<std::string> metric_names(const Scenario& scenario, const std::string& controller);
 
 // sweep.csv: axis keys, seed, controller, complete, error, end_time_s, integrator_steps, every
-// metric (the union over the sweep's controllers; empty where a run has none), wall_time_s last.
+// metric (the union over the sweep's controllers; empty where a run has none), spec_pass,
+// spec_violation, spec_violations (the violated keys, ';'-separated; docs/spec.md), wall_time_s last.
 [[nodiscard]] std::string sweep_csv(const SweepSpec& spec, const std::vector<SweepRow>& rows);
 
 }  // namespace cats

@@ -73,6 +73,14 @@ std::string metrics_json(const Scenario& scenario, const RunOutput& run) {
   j["end_time_s"] = run.result.end_time_s;
   j["duration_s"] = scenario.sim.duration_s;
   for (const auto& [name, value] : run.metrics) j[name] = value;
+  nlohmann::ordered_json spec;  // docs/spec.md
+  spec["pass"] = run.spec.pass;
+  spec["violations"] = nlohmann::ordered_json::array();
+  for (const SpecViolation& v : run.spec.violations) {
+    spec["violations"].push_back({{"key", v.key}, {"limit", v.limit}, {"value", v.value}});
+  }
+  spec["violation"] = run.spec.violation;
+  j["spec"] = spec;
   j["wall_time_s"] = run.result.wall_time_s;
   j["integrator_steps"] = run.result.steps;
   return j.dump(2) + "\n";

@@ -296,7 +296,7 @@ Scenario load_scenario(const std::filesystem::path& file, const std::vector<std:
 
   static const std::set<std::string, std::less<>> kSections = {"scenario", "plant",   "initial", "load",      "reference",
                                                                "control",  "pid",     "dobapc",  "integrator", "sensors", "rig",
-                                                               "limits"};
+                                                               "limits",   "spec"};
   for (auto&& [key, node] : root) {
     if (!kSections.count(key.str())) {
       throw UnknownKeyError(fmt::format("{}: unknown section or key '{}' (known sections: {})", detail::where(fname, &node),
@@ -522,6 +522,23 @@ Scenario load_scenario(const std::filesystem::path& file, const std::vector<std:
   integ.finish();
 
   sc.rig = detail::parse_rig(root, fname, sc.reduced, sc.load_lever_arm_m, sc.warnings);
+
+  // [spec]: each limit a number, or "off" (docs/spec.md).
+  Section spec = section(root, "spec", fname);
+  sc.spec.settle_time_s = spec.number("settle_time_s", sc.spec.settle_time_s, Range::non_negative(1e6));
+  for (const SpecKey& k : spec_keys()) {
+    std::optional<double>& limit = sc.spec.*k.limit;
+    const Range range = k.zero_allowed ? Range::non_negative(1e15) : Range::positive(1e15);
+    const toml::node* n = spec.raw(k.name);
+    if (n && n->is_string()) {
+      if (n->value_or(std::string()) != "off") spec.expected(k.name, fmt::format("{} or \"off\"", range.text()));
+      spec.mark(k.name);
+      limit.reset();
+    } else {
+      limit = spec.number(k.name, limit.value_or(0.0), range);
+    }
+  }
+  spec.finish();
   return sc;
 }
 

@@ -47,6 +47,7 @@ Metrics compute_metrics(const Trajectory& trajectory, std::size_t first_signal_c
   Stats error, error_settled, u;
   // Left-endpoint rule: the u logged at t_i is the command applied from t_i on.
   double saturated_s = 0.0;
+  double variation_v = 0.0, du_sq = 0.0;  // Σ|Δu| and ΣΔu² between consecutive output rows
   std::vector<Stats> sig(cols - first_signal_column), sig_settled(cols - first_signal_column);
   for (std::size_t row = 0; row < trajectory.rows(); ++row) {
     const bool settled = trajectory.at(row, t_col) >= kSettleTime_s;
@@ -54,6 +55,11 @@ Metrics compute_metrics(const Trajectory& trajectory, std::size_t first_signal_c
     u.add(trajectory.at(row, u_col));
     if (row + 1 < trajectory.rows() && std::abs(trajectory.at(row, u_col)) >= saturated_v) {
       saturated_s += trajectory.at(row + 1, t_col) - trajectory.at(row, t_col);
+    }
+    if (row > 0) {
+      const double du = trajectory.at(row, u_col) - trajectory.at(row - 1, u_col);
+      variation_v += std::abs(du);
+      du_sq += du * du;
     }
     if (settled) error_settled.add(trajectory.at(row, e_col));
     for (std::size_t c = first_signal_column; c < cols; ++c) {
@@ -64,6 +70,11 @@ Metrics compute_metrics(const Trajectory& trajectory, std::size_t first_signal_c
   const double span_s = trajectory.rows() > 1
                             ? trajectory.at(trajectory.rows() - 1, t_col) - trajectory.at(0, t_col)
                             : 0.0;
+  // Command samples in the span: one per period, or one per output interval when the output is
+  // coarser than the period (each Δu then spans several samples).
+  const double samples = std::min(static_cast<double>(trajectory.rows() > 1 ? trajectory.rows() - 1 : 0),
+                                  span_s / settings.sample_period_s);
+  const double nan = std::numeric_limits<double>::quiet_NaN();
   Metrics out = {
       {"max_abs_error_m", error.max()},
       {"rms_error_m", error.rms()},
@@ -71,7 +82,9 @@ Metrics compute_metrics(const Trajectory& trajectory, std::size_t first_signal_c
       {"rms_error_after_0p3s_m", error_settled.rms()},
       {"max_abs_u_v", u.max()},
       {"rms_u_v", u.rms()},
-      {"saturated_fraction", span_s > 0.0 ? saturated_s / span_s : std::numeric_limits<double>::quiet_NaN()},
+      {"saturated_fraction", span_s > 0.0 ? saturated_s / span_s : nan},
+      {"u_variation_v_per_s", span_s > 0.0 ? variation_v / span_s : nan},
+      {"rms_du_per_sample_v", settings.mode == ControlMode::sampled && samples > 0.0 ? std::sqrt(du_sq / samples) : nan},
   };
   for (std::size_t c = first_signal_column; c < cols; ++c) {
     const std::string& name = trajectory.columns[c];

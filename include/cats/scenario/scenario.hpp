@@ -17,6 +17,7 @@
 #include "cats/plant/rig.hpp"
 #include "cats/signal.hpp"
 #include "cats/sim/simulate.hpp"
+#include "cats/sim/spec.hpp"
 
 namespace cats {
 
@@ -49,6 +50,7 @@ struct Scenario {
   PidParams pid;
   DobapcParams dobapc;
   RigParams rig;  // [rig]: used when plant_model == "rig" (docs/rig.md)
+  SpecLimits spec;  // [spec]: what a run must keep to pass (docs/spec.md)
   // Values that load but look wrong (a pressure below 1 bar, a sensor range short of [Pt, Ps]),
   // each "file:line: section.key: ...": the CLI prints them and metrics.json keeps them.
   std::vector<std::string> warnings;
