@@ -2,8 +2,10 @@
 // loader reads [spec] (numbers, "off", errors with file and line), and real runs the machine
 // would reject fail it while passing on position.
 #include <gtest/gtest.h>
+#include <sys/wait.h>
 
 #include <cmath>
+#include <cstdlib>
 #include <functional>
 #include <numbers>
 #include <string>
@@ -298,6 +300,67 @@ TEST(SpecRuns, PlcEulerIdealSamplingNearNyquistFailsOnSaturationAndChatter) {
   std::vector<std::string> sets = ideal;
   sets.emplace_back("control.sample_period_s=8.4e-4");  // linearly stable: no limit cycle
   EXPECT_TRUE(run("paper-plc.toml", "dobapc", sets).spec.pass);
+}
+
+// ---- the command line ----
+
+std::string quote(const std::string& s) {
+  std::string q = "'";
+  for (char c : s) {
+    if (c == '\'') {
+      q.append("'\\''");
+    } else {
+      q.push_back(c);
+    }
+  }
+  q.push_back('\'');
+  return q;
+}
+
+// `cats args…`, stdout in dir/out.txt; returns the exit status.
+int cats_cli(const std::vector<std::string>& args, const test::TempDir& dir) {
+  std::string cmd = quote(CATS_CLI);
+  for (const auto& a : args) cmd += " " + quote(a);
+  cmd += " >" + quote((dir / "out.txt").string()) + " 2>" + quote((dir / "err.txt").string()) + " </dev/null";
+  const int raw = std::system(cmd.c_str());
+  return WIFEXITED(raw) ? WEXITSTATUS(raw) : -1;
+}
+
+TEST(SpecCli, SweepRequirePassExitsFiveAndMarksEachRun) {
+  if (std::string(CATS_CLI).empty()) GTEST_SKIP() << "the cats command was not built";
+  test::TempDir dir;
+  const std::string sc = test::paper_scenario().string();
+  const std::vector<std::string> sweep = {"sweep", sc, "--set", "control.command_limit_v=10", "--controllers", "pid,dobapc",
+                                          "--no-figures", "--out", (dir / "s").string()};
+  ASSERT_EQ(cats_cli(sweep, dir), 0) << test::read_text(dir / "err.txt");  // PID fails the spec, but not asked
+  std::vector<std::string> strict = sweep;
+  strict.emplace_back("--require-pass");
+  EXPECT_EQ(cats_cli(strict, dir), 5) << test::read_text(dir / "err.txt");
+  EXPECT_NE(test::read_text(dir / "err.txt").find("1 of 2 runs fail the spec"), std::string::npos);
+  const std::string csv = test::read_text(dir / "s" / "sweep.csv");
+  EXPECT_NE(csv.find(",spec_pass,spec_violation,spec_violations,wall_time_s\n"), std::string::npos);
+  EXPECT_NE(csv.find(",false,"), std::string::npos);
+  EXPECT_NE(csv.find("max_abs_error_after_settle_m;rms_error_m"), std::string::npos);
+  const std::string md = test::read_text(dir / "s" / "summary.md");
+  EXPECT_NE(md.find("**fail** (1 of 1: max_abs_error_after_settle_m, rms_error_m)"), std::string::npos) << md;
+  EXPECT_NE(md.find(" pass |"), std::string::npos) << md;
+  // With the settled-error and RMS limits off, PID passes too: exit 0.
+  strict.insert(strict.end(), {"--set", "spec.max_abs_error_after_settle_m=off", "--set", "spec.rms_error_m=off"});
+  EXPECT_EQ(cats_cli(strict, dir), 0) << test::read_text(dir / "err.txt");
+}
+
+TEST(SpecCli, CompareShowsTheVerdictAndMetricsJsonCarriesIt) {
+  if (std::string(CATS_CLI).empty()) GTEST_SKIP() << "the cats command was not built";
+  test::TempDir dir;
+  ASSERT_EQ(cats_cli({"compare", test::paper_scenario().string(), "--no-figures", "--out", (dir / "c").string()}, dir), 0);
+  const std::string out = test::read_text(dir / "out.txt");
+  EXPECT_NE(out.find("FAIL: max_abs_error_after_settle_m, rms_error_m"), std::string::npos) << out;
+  EXPECT_NE(out.find("pass"), std::string::npos) << out;
+  const std::string pid = test::read_text(dir / "c" / "pid" / "metrics.json");
+  EXPECT_NE(pid.find("\"spec\": {\n    \"pass\": false,"), std::string::npos) << pid;
+  EXPECT_NE(pid.find("\"key\": \"max_abs_error_after_settle_m\",\n        \"limit\": 5e-05,"), std::string::npos) << pid;
+  const std::string dob = test::read_text(dir / "c" / "dobapc" / "metrics.json");
+  EXPECT_NE(dob.find("\"pass\": true,\n    \"violations\": [],\n    \"violation\": 0.0"), std::string::npos) << dob;
 }
 
 }  // namespace
