@@ -320,8 +320,9 @@ std::string quote(const std::string& s) {
 // `cats args…`, stdout in dir/out.txt; returns the exit status.
 int cats_cli(const std::vector<std::string>& args, const test::TempDir& dir) {
   std::string cmd = quote(CATS_CLI);
-  for (const auto& a : args) cmd += " " + quote(a);
-  cmd += " >" + quote((dir / "out.txt").string()) + " 2>" + quote((dir / "err.txt").string()) + " </dev/null";
+  for (const auto& a : args) cmd.append(" ").append(quote(a));
+  cmd.append(" >").append(quote((dir / "out.txt").string())).append(" 2>").append(quote((dir / "err.txt").string()));
+  cmd.append(" </dev/null");
   const int raw = std::system(cmd.c_str());
   return WIFEXITED(raw) ? WEXITSTATUS(raw) : -1;
 }
