@@ -3,7 +3,7 @@
 # of delay, quantised and noisy sensors, 16-bit DAC), Ts = 0.1 … 5 ms, every discretisation,
 # 3 seeds; then the same with ideal sampling, and with the retuned gains. Every sweep also gets
 # table.md (scripts/plc-table.awk): max |e| after 0.3 s beside RMS u and the fraction of time at
-# ±10 V, rows that saturate more than 1 % of the time marked.
+# ±10 V, rows that saturate more than 1 % of the time marked, and the spec verdict (docs/spec.md).
 # Usage: bash scripts/plc-study.sh [BUILD_DIR]   → results/paper-plc/study/*/{sweep.csv,summary.md,table.md,sweep.png,sweep.svg}
 set -euo pipefail
 cd "$(dirname "$0")/.."
@@ -68,15 +68,15 @@ run no-velocity-sensor --controllers pid,dobapc --set sensors.velocity_source=di
 echo "== dobapc-scheduled"
 mkdir -p "$OUT/dobapc-scheduled"
 {
-  echo "| Ts (s) | lambda | eta1 | eta2 | max \|e\| after 0.3 s (m), worst of 3 seeds | RMS u (V) | time at ±limit | |"
-  echo "|---|---|---|---|---:|---:|---:|---|"
+  echo "| Ts (s) | lambda | eta1 | eta2 | max \|e\| after 0.3 s (m), worst of 3 seeds | RMS u (V) | time at ±limit | | spec |"
+  echo "|---|---|---|---|---:|---:|---:|---|---|"
   for ts in 1e-3 2e-3 3e-3 4e-3 5e-3 6e-3 8e-3 1e-2; do
     read -r lambda eta1 eta2 < <(awk -v t="$ts" 'function m(a,b){return a<b?a:b} BEGIN{printf "%.6g %.6g %.6g\n", m(250,0.375/t), m(120,0.15/t), m(12,0.03/t)}')
     "$CATS" sweep "$SC" --controllers dobapc --set control.sample_period_s="$ts" --set dobapc.lambda="$lambda" \
         --set dobapc.eta1="$eta1" --set dobapc.eta2="$eta2" "${COMMON[@]}" --out "$OUT/dobapc-scheduled/ts-$ts" >/dev/null
-    # The last four cells of the table's one row: max |e|, RMS u, time at ±limit, mark.
+    # The last five cells of the table's one row: max |e|, RMS u, time at ±limit, mark, spec.
     cells=$(awk -f scripts/plc-table.awk "$OUT/dobapc-scheduled/ts-$ts/sweep.csv" |
-            awk -F'|' 'NR == 3 { printf "|%s|%s|%s|%s|", $(NF-4), $(NF-3), $(NF-2), $(NF-1) }')
+            awk -F'|' 'NR == 3 { printf "|%s|%s|%s|%s|%s|", $(NF-5), $(NF-4), $(NF-3), $(NF-2), $(NF-1) }')
     echo "| $ts | $lambda | $eta1 | $eta2 $cells"
   done
 } | tee "$OUT/dobapc-scheduled/summary.md"
