@@ -41,7 +41,7 @@ NR == 1 {
   key = key "| " f[col["controller"]] " "
   if (!(key in seen)) { seen[key] = 1; order[++groups] = key }
   runs[key]++
-  if (f[col["spec_pass"]] != "true") {
+  if (("spec_pass" in col) && f[col["spec_pass"]] != "true") {
     spec_failed[key]++
     nv = split(f[col["spec_violations"]], v, ";")
     for (i = 1; i <= nv; i++) if (!((key, v[i]) in violated)) { violated[key, v[i]] = 1; keys[key] = keys[key] (keys[key] == "" ? "" : ", ") v[i] }
@@ -60,7 +60,7 @@ END {
     r = rms[k] == "" ? "–" : sprintf("%.2f", rms[k])
     s = sat[k] == "" ? "–" : sprintf("%.1f %%", 100 * sat[k])
     mark = (sat[k] != "" && sat[k] + 0 > sat_mark + 0) ? "**saturates**" : ""
-    verdict = spec_failed[k] ? sprintf("fail (%d of %d): %s", spec_failed[k], runs[k], keys[k]) : "pass"
+    verdict = !("spec_pass" in col) ? "–" : spec_failed[k] ? sprintf("fail (%d of %d): %s", spec_failed[k], runs[k], keys[k]) : "pass"
     print k "| " e " | " r " | " s " | " mark " | " verdict " |"
   }
 }
