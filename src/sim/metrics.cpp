@@ -71,9 +71,10 @@ Metrics compute_metrics(const Trajectory& trajectory, std::size_t first_signal_c
                             ? trajectory.at(trajectory.rows() - 1, t_col) - trajectory.at(0, t_col)
                             : 0.0;
   // Command samples in the span: one per period, or one per output interval when the output is
-  // coarser than the period (each Δu then spans several samples).
-  const double samples = std::min(static_cast<double>(trajectory.rows() > 1 ? trajectory.rows() - 1 : 0),
-                                  span_s / settings.sample_period_s);
+  // coarser than the period (each Δu then spans several samples) or in continuous mode.
+  const double intervals = static_cast<double>(trajectory.rows() > 1 ? trajectory.rows() - 1 : 0);
+  const double samples =
+      settings.mode == ControlMode::sampled ? std::min(intervals, span_s / settings.sample_period_s) : intervals;
   const double nan = std::numeric_limits<double>::quiet_NaN();
   Metrics out = {
       {"max_abs_error_m", error.max()},
@@ -84,7 +85,7 @@ Metrics compute_metrics(const Trajectory& trajectory, std::size_t first_signal_c
       {"rms_u_v", u.rms()},
       {"saturated_fraction", span_s > 0.0 ? saturated_s / span_s : nan},
       {"u_variation_v_per_s", span_s > 0.0 ? variation_v / span_s : nan},
-      {"rms_du_per_sample_v", settings.mode == ControlMode::sampled && samples > 0.0 ? std::sqrt(du_sq / samples) : nan},
+      {"rms_du_per_sample_v", samples > 0.0 ? std::sqrt(du_sq / samples) : nan},
   };
   for (std::size_t c = first_signal_column; c < cols; ++c) {
     const std::string& name = trajectory.columns[c];

@@ -22,10 +22,11 @@ inline constexpr double kSettleTime_s = 0.3;
 //   sampled mode with output instants on the command instants this is exact).
 //   u_variation_v_per_s: the total variation of u, Σ|u_{i+1} − u_i| over the output rows, per
 //   second of [t_0, t_last]; the command's chatter whatever the mode.
-//   rms_du_per_sample_v (sampled mode; NaN in continuous mode): √(ΣΔu² / N), Δu between output
-//   rows, N = the number of sample periods in [t_0, t_last] (or of output intervals, if fewer):
-//   the RMS change of the command from one sample to the next, exact when every sample instant
-//   is an output instant; with a coarser output grid, the change over one output interval.
+//   rms_du_per_sample_v: √(ΣΔu² / N), Δu between output rows, N = in sampled mode the number of
+//   sample periods in [t_0, t_last] (or of output intervals, if fewer): the RMS change of the
+//   command from one sample to the next, exact when every sample instant is an output instant;
+//   with a coarser output grid, the change over one output interval. In continuous mode N is the
+//   number of output intervals (a figure that depends on output_period_s; the spec ignores it).
 using Metrics = std::vector<std::pair<std::string, double>>;
 
 // The smallest |u| that counts as saturated: command_limit_v, less one DAC LSB in sampled mode with

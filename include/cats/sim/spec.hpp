@@ -69,8 +69,8 @@ struct SpecContext {
 
 // The values the limits bound, by key, from the trajectory (columns t_s, error_m, u_v, p1_pa,
 // p2_pa) and the run's metrics (rms_error_m, max_abs_u_v, rms_u_v, saturated_fraction,
-// u_variation_v_per_s, rms_du_per_sample_v). rms_du_per_sample_v is NaN in continuous mode,
-// where the key does not apply.
+// u_variation_v_per_s, rms_du_per_sample_v). rms_du_per_sample_v is not judged in continuous
+// mode, which has no samples.
 [[nodiscard]] std::vector<std::pair<std::string, double>> spec_values(const Trajectory& trajectory,
                                                                       const Metrics& metrics,
                                                                       const SpecLimits& limits,
