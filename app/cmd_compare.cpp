@@ -82,7 +82,7 @@ std::string table(const Scenario& sc, const std::vector<RunOutput>& runs, bool m
   for (const RunOutput& r : runs) {
     wall.push_back(fmt::format("{:.3f}", r.result.wall_time_s));
     done.push_back(r.result.complete ? "yes" : fmt::format("NO (t = {:.4g} s)", r.result.end_time_s));
-    spec.push_back(r.spec.pass ? "pass" : fmt::format("FAIL: {}", violated_keys(r.spec)));
+    spec.push_back(r.spec.pass ? "pass" : fmt::format("FAIL ({})", r.spec.violations.size()));
   }
   if (paper) {
     wall.emplace_back("-");
@@ -118,6 +118,17 @@ std::string table(const Scenario& sc, const std::vector<RunOutput>& runs, bool m
     out += "\n";
   }
   for (const auto& line : body) emit(line);
+  // Under the table, the keys each failing run violates, with value and limit.
+  for (const RunOutput& r : runs) {
+    if (r.spec.pass) continue;
+    std::string keys;
+    for (const SpecViolation& v : r.spec.violations) {
+      keys += keys.empty() ? "" : ", ";
+      keys += std::isnan(v.limit) ? fmt::format("{} (t = {:.4g} s)", v.key, v.value)
+                                  : fmt::format("{} {:.4g} > {:.4g}", v.key, v.value, v.limit);
+    }
+    out += fmt::format("\n{} fails the spec: {}\n", r.controller, keys);
+  }
   return out;
 }
 

@@ -355,7 +355,9 @@ TEST(SpecCli, CompareShowsTheVerdictAndMetricsJsonCarriesIt) {
   test::TempDir dir;
   ASSERT_EQ(cats_cli({"compare", test::paper_scenario().string(), "--no-figures", "--out", (dir / "c").string()}, dir), 0);
   const std::string out = test::read_text(dir / "out.txt");
-  EXPECT_NE(out.find("FAIL: max_abs_error_after_settle_m, rms_error_m"), std::string::npos) << out;
+  EXPECT_NE(out.find("FAIL (2)"), std::string::npos) << out;
+  EXPECT_NE(out.find("pid fails the spec: max_abs_error_after_settle_m 0.0001375 > 5e-05, rms_error_m 6.572e-05 > 5e-05"),
+            std::string::npos) << out;
   EXPECT_NE(out.find("pass"), std::string::npos) << out;
   const std::string pid = test::read_text(dir / "c" / "pid" / "metrics.json");
   EXPECT_NE(pid.find("\"spec\": {\n    \"pass\": false,"), std::string::npos) << pid;
