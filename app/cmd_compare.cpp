@@ -1,4 +1,4 @@
-// cats compare SCENARIO [--controllers pid,dobapc] [--out DIR] [--no-figures]
+// cats compare SCENARIO [--controllers A,B] [--out DIR] [--no-figures]
 #include <algorithm>
 #include <cmath>
 #include <iostream>
@@ -18,7 +18,7 @@ namespace cats::cli {
 namespace {
 
 struct Options : ScenarioOptions {
-  std::string controllers = "pid,dobapc";
+  std::string controllers;  // set to the registry's default_compare_controllers() in register_compare
   bool no_figures = false;
 };
 
@@ -177,7 +177,11 @@ std::vector<Figure> paper_figures(const Scenario& sc, const std::vector<RunOutpu
     f5b.panels[0].series.push_back(series(r, "u_v", display_unit("u_v").scale, r.controller, c));
   }
   std::vector<Figure> figs = {f5a, f5b};
-  const auto dob = std::find_if(runs.begin(), runs.end(), [](const RunOutput& r) { return r.controller == "dobapc"; });
+  // Figs 6-7 show the paper's controller's internals: the first run that logs them.
+  const auto dob = std::find_if(runs.begin(), runs.end(), [](const RunOutput& r) {
+    const auto& cols = r.result.trajectory.columns;
+    return std::find(cols.begin(), cols.end(), "y3_pa") != cols.end() && std::find(cols.begin(), cols.end(), "t_hat_nm") != cols.end();
+  });
   if (dob == runs.end()) return figs;
   const RunOutput& d = *dob;
   const std::string c = controller_colour(d.controller);
@@ -272,7 +276,10 @@ void register_compare(CLI::App& app) {
       "Run several controllers on one scenario; write each run's files (DIR/<controller>/), a side-by-side table "
       "(DIR/comparison.txt, .md) and the paper's Figs 5-7 as PNG and SVG (DIR/figures/, needs gnuplot).");
   add_scenario_options(cmd, o);
-  cmd->add_option("--controllers", o.controllers, "Comma-separated controllers (default pid,dobapc)");
+  o.controllers = fmt::format("{}", fmt::join(default_compare_controllers(), ","));
+  cmd->add_option("--controllers", o.controllers,
+                  fmt::format("Comma-separated controllers, of {} (default {})", fmt::join(controller_names(), ", "),
+                              fmt::join(default_compare_controllers(), ",")));
   cmd->add_option("--out", o.out,
                   "Output folder (default results/<scenario name>); replaced as a whole, and only if it is empty "
                   "or a cats result");

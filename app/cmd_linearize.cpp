@@ -90,7 +90,8 @@ void register_linearize(CLI::App& app) {
       "and damping ratio. --sampled: the sampled loop's map over one control.sample_period_s instead, with "
       "control.delay_samples (whole samples) and ideal sensors; print its multipliers.");
   add_scenario_options(cmd, o);
-  cmd->add_option("--controller", o.controller, "Controller: pid or dobapc (default: the scenario's)");
+  cmd->add_option("--controller", o.controller,
+                  fmt::format("Controller, one of {} (default: the scenario's)", fmt::join(controller_names(), ", ")));
   cmd->add_option("--at", o.at_s, "Time of the operating point, s (default 5)");
   cmd->add_flag("--sampled", o.sampled, "Linearise the sampled loop's one-period map (multipliers μ per sample)");
   cmd->callback([] { guarded([] { cmd_linearize(o); }); });

@@ -44,7 +44,8 @@ void register_run(CLI::App& app) {
       "run", "Simulate one scenario with one controller; write DIR/trajectory.csv and DIR/metrics.json.");
   add_scenario_options(cmd, o);
   cmd->add_option("--controller", o.controller,
-                  "Controller to run: pid or dobapc (default: [control] controller of the scenario)");
+                  fmt::format("Controller to run, one of {} (default: [control] controller of the scenario)",
+                              fmt::join(controller_names(), ", ")));
   cmd->add_option("--out", o.out,
                   "Output folder (default: results/<scenario name>/<controller>); replaced as a whole, and only "
                   "if it is empty or a cats result");

@@ -1,4 +1,4 @@
-// cats sweep SCENARIO --set KEY=V1,V2,… [--set …] [--controllers pid,dobapc] [--seeds N] [--jobs N]
+// cats sweep SCENARIO --set KEY=V1,V2,… [--set …] [--controllers A,B] [--seeds N] [--jobs N]
 //            [--metric NAME] [--threshold VALUE] [--out DIR] [--max-runs N] [--allow-failures] [--no-figures]
 #include <cmath>
 #include <csignal>
@@ -24,7 +24,7 @@ namespace {
 struct Options {
   std::string scenario;
   std::vector<std::string> sets;
-  std::string controllers = "pid,dobapc";
+  std::string controllers;  // set to the registry's default_compare_controllers() in register_sweep
   std::size_t seeds = 1;
   unsigned jobs = 0;
   std::string metric = "max_abs_error_after_0p3s_m";
@@ -306,7 +306,10 @@ void register_sweep(CLI::App& app) {
                   "Swept key and its values, KEY=V1,V2,… (repeatable; the grid is the product; the first "
                   "key with several values is the plot's x axis; a single value is a plain override)")
       ->allow_extra_args(false);
-  cmd->add_option("--controllers", o.controllers, "Comma-separated controllers (default: pid,dobapc)");
+  o.controllers = fmt::format("{}", fmt::join(default_compare_controllers(), ","));
+  cmd->add_option("--controllers", o.controllers,
+                  fmt::format("Comma-separated controllers, of {} (default: {})", fmt::join(controller_names(), ", "),
+                              o.controllers));
   cmd->add_option("--seeds", o.seeds, "Seeds per grid point: scenario.seed + 0 … N−1 (default 1)")
       ->check(positive_integer());
   cmd->add_option("--jobs", o.jobs, "Worker threads (default: one per hardware thread)")->check(positive_integer());
@@ -317,7 +320,7 @@ void register_sweep(CLI::App& app) {
                   "empty or a cats result");
   cmd->add_option("--max-runs", o.max_runs,
                   fmt::format("Refuse a sweep of more runs than this (default {}); a key of a controller's own "
-                              "section (pid.*, dobapc.*) counts for that controller only", kDefaultMaxRuns))
+                              "section (e.g. pid.*) counts for that controller only", kDefaultMaxRuns))
       ->check(positive_integer());
   cmd->add_flag("--allow-failures", o.allow_failures,
                 "Exit 0 even when runs failed (default: exit 3 if any run did not complete)");

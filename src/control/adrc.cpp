@@ -6,8 +6,28 @@
 #include <Eigen/LU>
 #include <fmt/format.h>
 
+#include "cats/scenario/scenario.hpp"
+
 namespace cats {
 namespace {
+
+// [adrc]: bandwidths up to 1e7 rad/s (far above any sampled loop), b0 up to 1e12 m/s³ per V.
+AdrcParams parse_adrc(SectionReader& sec, const ControllerContext& context) {
+  const Scenario& sc = context.scenario;
+  AdrcParams p;
+  p.omega_c_rad_per_s = sec.number("omega_c_rad_per_s", p.omega_c_rad_per_s, Range::positive(1e7), {"controller bandwidth ω_c"});
+  p.omega_o_rad_per_s = sec.number("omega_o_rad_per_s", p.omega_o_rad_per_s, Range::positive(1e7), {"observer bandwidth ω_o"});
+  p.b0_mps3_per_v = sec.number("b0_mps3_per_v", p.b0_mps3_per_v, Range::positive(1e12), {"nominal input gain b0 (docs/adrc.md)", "m/s³/V"});
+  p.model_spring_rad_per_s = sec.number("model_spring_rad_per_s", p.model_spring_rad_per_s, Range::non_negative(1e7),
+                                        {"ω_m, hydraulic spring in the ESO's model (0: Gao's LADRC)"});
+  p.discretisation = sec.enumeration("discretisation", p.discretisation, adrc_discretisation_names(), {"sampled mode's ESO"});
+  p.initial_position_m = sc.initial.x_m;
+  const bool sampled = sc.sim.mode == ControlMode::sampled;
+  if (const auto problems = sampled ? p.validate_sampled(sc.sim.sample_period_s) : p.validate(); !problems.empty()) {
+    sec.fail(problems);
+  }
+  return p;
+}
 
 bool positive_finite(double v) noexcept { return std::isfinite(v) && v > 0.0; }
 
@@ -21,6 +41,17 @@ double nominal_input_gain_mps3_per_v(const ReducedParams& m, double load_torque_
   const double p1 = m.passive_pressure_pa + load_torque_nm / (2.0 * m.piston_area_m2 * m.lever_arm_m);
   const double r = std::sqrt(m.supply_pressure_pa - p1);  // eq. (8), feeding edge
   return a * m.bulk_modulus_pa / m.initial_volume_m3 * 0.5 * m.valve_gain_m3_per_s_v_sqrt_pa * r;
+}
+
+const NameTable<AdrcDiscretisation>& adrc_discretisation_names() {
+  static const NameTable<AdrcDiscretisation> t = {{"euler", AdrcDiscretisation::euler}, {"zoh", AdrcDiscretisation::zoh}};
+  return t;
+}
+
+ControllerEntry adrc_registry_entry() {
+  return controller_entry<AdrcParams>(
+      "adrc", "linear active disturbance rejection control: ESO + PD on the estimates (Gao 2003, docs/adrc.md)",
+      parse_adrc, [](const AdrcParams& p, const Scenario&) { return std::make_unique<Adrc>(p); });
 }
 
 std::vector<ParamProblem> AdrcParams::validate() const {
@@ -62,12 +93,7 @@ std::vector<ParamProblem> AdrcParams::validate_sampled(double sample_period_s) c
 }
 
 Adrc::Adrc(AdrcParams params) : p_(params) {
-  const std::vector<ParamProblem> problems = p_.validate();
-  if (!problems.empty()) {
-    std::string what = "adrc: invalid parameters:";
-    for (const ParamProblem& q : problems) what += fmt::format(" {} expected {}, got {};", q.key, q.expected, q.got);
-    throw std::invalid_argument(what);
-  }
+  throw_if_invalid("adrc", p_.validate());
   const double wo = p_.omega_o_rad_per_s, wc = p_.omega_c_rad_per_s;
   const double w2 = p_.model_spring_rad_per_s * p_.model_spring_rad_per_s;
   a_.setZero();

@@ -5,13 +5,119 @@
 #include <cmath>
 #include <limits>
 
+#include <fmt/format.h>
+
+#include "cats/scenario/scenario.hpp"
+
 namespace cats {
+namespace {
+
+// [dobapc]'s ranges. Adaptation gains (Table 2: 1e-3 to 1.25e12) up to 1e20; observer and surface
+// rates (1/s) and the η gains up to 1e7, far above what a 1 ms loop or a 100 Hz valve can follow;
+// torques within 1e12 N·m and B within 1e15 N·m·s (eq. 28's peak torque is 5e6 N·m).
+constexpr Range kAdaptation = Range::positive(1e20);
+constexpr Range kRate = Range::positive(1e7);
+constexpr Range kTorque = Range::symmetric(1e12);
+constexpr Range kDamping = Range::symmetric(1e15);
+constexpr Range kPressureDrop = Range::positive(1e9);
+
+DobapcParams parse_dobapc(SectionReader& dob, const ControllerContext& context) {
+  const Scenario& sc = context.scenario;
+  DobapcParams d;
+  const std::pair<const char*, double DobapcParams::*> adaptation[] = {
+      {"beta1", &DobapcParams::beta1}, {"beta2", &DobapcParams::beta2}, {"beta3", &DobapcParams::beta3}, {"beta4", &DobapcParams::beta4}};
+  const char* adaptation_doc[] = {"β1, T̂ adaptation, eq. (11), Table 2", "β2, B̂ adaptation, eq. (11), Table 2",
+                                  "β3, eq. (21), Table 2", "β4, eq. (24), Table 2"};
+  for (std::size_t i = 0; i < 4; ++i) {
+    auto [key, field] = adaptation[i];
+    d.*field = dob.number(key, d.*field, kAdaptation, {adaptation_doc[i]});
+  }
+  const std::pair<const char*, double DobapcParams::*> rates[] = {
+      {"eta1", &DobapcParams::eta1}, {"eta2", &DobapcParams::eta2}, {"alpha", &DobapcParams::alpha}, {"lambda", &DobapcParams::lambda}};
+  const char* rate_doc[] = {"η1, eq. (17)", "η2, eq. (24)", "α, observer gain, eq. (9)", "λ, sliding surface slope, eq. (15)"};
+  for (std::size_t i = 0; i < 4; ++i) {
+    auto [key, field] = rates[i];
+    d.*field = dob.number(key, d.*field, kRate, {rate_doc[i], "1/s"});
+  }
+  d.t_hat0_nm = dob.number("t_hat0_nm", d.t_hat0_nm, kTorque, {"T̂(0)"});
+  d.b_hat0_n_m_s = dob.number("b_hat0_n_m_s", d.b_hat0_n_m_s, kDamping, {"B̂(0)"});
+  d.t_min_nm = dob.optional_number("t_min_nm", kTorque, {"T̂ projection bound, eq. (12); unset: -2·A·L·(Ps - P2)"});
+  d.t_max_nm = dob.optional_number("t_max_nm", kTorque, {"T̂ projection bound, eq. (12); unset: 2·A·L·(Ps - P2)"});
+  d.b_min_n_m_s = dob.optional_number("b_min_n_m_s", kDamping, {"B̂ bound; unset: none"});
+  d.b_max_n_m_s = dob.optional_number("b_max_n_m_s", kDamping, {"B̂ bound; unset: none"});
+  d.acceleration = dob.enumeration("acceleration_source", d.acceleration, acceleration_source_names(),
+                                   {"ẋ2 in ẏ3: the observer's, or 0"});
+  d.discretisation = dob.enumeration("discretisation", d.discretisation, dobapc_discretisation_names(),
+                                     {"sampled mode's update (dobapc.hpp)"});
+  d.sample_period_s = sc.sim.mode == ControlMode::sampled ? sc.sim.sample_period_s : 0.0;
+  d.min_valve_pressure_drop_pa =
+      dob.number("min_valve_pressure_drop_pa", d.min_valve_pressure_drop_pa, kPressureDrop, {"R >= √(this drop)"});
+  // The controller's nominal model: the plant's parameters unless [dobapc.model] says otherwise.
+  const auto model = dob.sub_table("model", "a table of plant parameters");
+  d.model = read_reduced_params(*model, sc.reduced, context.warnings);
+  model->finish();
+  if (const auto problems = d.validate(); !problems.empty()) dob.fail(problems);
+  return d;
+}
+
+}  // namespace
+
+const NameTable<AccelerationSource>& acceleration_source_names() {
+  static const NameTable<AccelerationSource> t = {{"observer", AccelerationSource::observer}, {"none", AccelerationSource::none}};
+  return t;
+}
+
+const NameTable<DobapcDiscretisation>& dobapc_discretisation_names() {
+  static const NameTable<DobapcDiscretisation> t = {{"euler", DobapcDiscretisation::euler}, {"zoh", DobapcDiscretisation::zoh}};
+  return t;
+}
+
+std::vector<ParamProblem> DobapcParams::validate() const {
+  std::vector<ParamProblem> out;
+  for (auto [key, v] : {std::pair{"beta1", beta1}, {"beta2", beta2}, {"beta3", beta3}, {"beta4", beta4}}) kAdaptation.check(key, v, out);
+  for (auto [key, v] : {std::pair{"eta1", eta1}, {"eta2", eta2}, {"alpha", alpha}, {"lambda", lambda}}) kRate.check(key, v, out);
+  kTorque.check("t_hat0_nm", t_hat0_nm, out);
+  kDamping.check("b_hat0_n_m_s", b_hat0_n_m_s, out);
+  if (t_min_nm) kTorque.check("t_min_nm", *t_min_nm, out);
+  if (t_max_nm) kTorque.check("t_max_nm", *t_max_nm, out);
+  if (b_min_n_m_s) kDamping.check("b_min_n_m_s", *b_min_n_m_s, out);
+  if (b_max_n_m_s) kDamping.check("b_max_n_m_s", *b_max_n_m_s, out);
+  kPressureDrop.check("min_valve_pressure_drop_pa", min_valve_pressure_drop_pa, out);
+  Range::non_negative(10.0).check("sample_period_s", sample_period_s, out);
+  if (enum_name(acceleration_source_names(), acceleration) == "?") {
+    out.push_back({"acceleration_source", "one of observer, none", fmt::format("{}", static_cast<int>(acceleration))});
+  }
+  if (enum_name(dobapc_discretisation_names(), discretisation) == "?") {
+    out.push_back({"discretisation", "one of euler, zoh", fmt::format("{}", static_cast<int>(discretisation))});
+  }
+  const std::vector<ParamProblem> m = model.validate();
+  for (const ParamProblem& q : m) out.push_back({"model." + q.key, q.expected, q.got});
+  if (!m.empty()) return out;  // the bounds below are computed from the model
+  const double bound = default_torque_bound_nm(model);
+  const double lo = t_min_nm.value_or(-bound), hi = t_max_nm.value_or(bound);
+  if (t_hat0_nm < lo || t_hat0_nm > hi) {
+    out.push_back({"t_hat0_nm", fmt::format("an initial estimate within the projection bounds [{:.6g}, {:.6g}] N·m", lo, hi),
+                   fmt::format("{:.6g}", t_hat0_nm)});
+  }
+  if (lo >= hi) out.push_back({t_max_nm ? "t_max_nm" : "t_min_nm", "t_min_nm < t_max_nm", fmt::format("[{}, {}]", lo, hi)});
+  if (b_min_n_m_s && b_max_n_m_s && *b_min_n_m_s >= *b_max_n_m_s) {
+    out.push_back({"b_max_n_m_s", "b_min_n_m_s < b_max_n_m_s", fmt::format("[{}, {}]", *b_min_n_m_s, *b_max_n_m_s)});
+  }
+  return out;
+}
+
+ControllerEntry dobapc_registry_entry() {
+  return controller_entry<DobapcParams>(
+      "dobapc", "the paper's disturbance-observer-based adaptive back-stepping sliding-mode control, section 3",
+      parse_dobapc, [](const DobapcParams& p, const Scenario&) { return std::make_unique<Dobapc>(p); }, true);
+}
 
 double default_torque_bound_nm(const ReducedParams& m) noexcept {
   return 2.0 * m.piston_area_m2 * m.lever_arm_m * (m.supply_pressure_pa - m.passive_pressure_pa);
 }
 
 Dobapc::Dobapc(DobapcParams params) : p_(std::move(params)) {
+  throw_if_invalid("dobapc", p_.validate());
   const double bound = default_torque_bound_nm(p_.model);
   constexpr double inf = std::numeric_limits<double>::infinity();
   t_min_ = p_.t_min_nm.value_or(-bound);

@@ -1,9 +1,45 @@
 #include "cats/control/pid.hpp"
 
 #include <cassert>
+#include <cmath>
+
+#include <fmt/format.h>
+
+#include "cats/scenario/scenario.hpp"
 
 namespace cats {
 namespace {
+
+// [pid]'s ranges: 10 V per nm, per nm·s and per µm/s, far beyond any gain a 1 µm sensor can use.
+constexpr Range kKp = Range::non_negative(1e10);
+constexpr Range kKi = Range::non_negative(1e10);
+constexpr Range kKd = Range::non_negative(1e7);
+constexpr Range kTau = Range::non_negative(100.0);
+constexpr const char* kTauContinuous = "> 0 in continuous mode (0 is a pure difference, sampled mode only)";
+
+PidParams parse_pid(SectionReader& pid, const ControllerContext& context) {
+  const Scenario& sc = context.scenario;
+  const bool sampled = sc.sim.mode == ControlMode::sampled;
+  PidParams p;
+  p.kp_v_per_m = pid.number("kp_v_per_m", p.kp_v_per_m, kKp, {"kp, eq. (29)", "V/m"});
+  p.ki_v_per_m_s = pid.number("ki_v_per_m_s", p.ki_v_per_m_s, kKi, {"ki, eq. (29)", "V/(m·s)"});
+  p.kd_v_s_per_m = pid.number("kd_v_s_per_m", p.kd_v_s_per_m, kKd, {"kd, eq. (29)", "V·s/m"});
+  p.anti_windup = pid.boolean("anti_windup", false, {"conditional integration while u is limited"});
+  p.discretisation = pid.enumeration("discretisation", p.discretisation, pid_discretisation_names(),
+                                     {"sampled mode's integral rule (docs/sampling.md)"});
+  p.derivative_source = pid.enumeration("derivative_source", p.derivative_source, derivative_source_names(),
+                                        {"the velocity sensor, or s/(τs + 1) of the displacement"});
+  p.derivative_filter_time_constant_s = pid.number("derivative_filter_time_constant_s", p.derivative_filter_time_constant_s,
+                                                   kTau, {"τ of the differentiator", "s"});
+  if (p.derivative_source == DerivativeSource::filtered_difference && !sampled &&
+      !(p.derivative_filter_time_constant_s > 0.0)) {
+    pid.fail("derivative_filter_time_constant_s", std::string("expected ") + kTauContinuous);
+  }
+  p.sample_period_s = sampled ? sc.sim.sample_period_s : 0.0;
+  p.initial_position_m = sc.initial.x_m;
+  if (const auto problems = p.validate(); !problems.empty()) pid.fail(problems);
+  return p;
+}
 
 // c in S_k = I_k + c·Ts·e_k (see pid.hpp).
 double current_sample_weight(PidDiscretisation d) noexcept {
@@ -16,6 +52,48 @@ double current_sample_weight(PidDiscretisation d) noexcept {
 }
 
 }  // namespace
+
+const NameTable<PidDiscretisation>& pid_discretisation_names() {
+  static const NameTable<PidDiscretisation> t = {{"euler", PidDiscretisation::euler},
+                                                 {"backward_euler", PidDiscretisation::backward_euler},
+                                                 {"tustin", PidDiscretisation::tustin}};
+  return t;
+}
+
+const NameTable<DerivativeSource>& derivative_source_names() {
+  static const NameTable<DerivativeSource> t = {{"measured", DerivativeSource::measured},
+                                                {"filtered_difference", DerivativeSource::filtered_difference}};
+  return t;
+}
+
+std::vector<ParamProblem> PidParams::validate() const {
+  std::vector<ParamProblem> out;
+  kKp.check("kp_v_per_m", kp_v_per_m, out);
+  kKi.check("ki_v_per_m_s", ki_v_per_m_s, out);
+  kKd.check("kd_v_s_per_m", kd_v_s_per_m, out);
+  kTau.check("derivative_filter_time_constant_s", derivative_filter_time_constant_s, out);
+  Range::non_negative(10.0).check("sample_period_s", sample_period_s, out);
+  if (!std::isfinite(initial_position_m)) out.push_back({"initial_position_m", "a finite number", fmt::format("{}", initial_position_m)});
+  if (enum_name(pid_discretisation_names(), discretisation) == "?") {
+    out.push_back({"discretisation", "one of euler, backward_euler, tustin", fmt::format("{}", static_cast<int>(discretisation))});
+  }
+  if (enum_name(derivative_source_names(), derivative_source) == "?") {
+    out.push_back({"derivative_source", "one of measured, filtered_difference", fmt::format("{}", static_cast<int>(derivative_source))});
+  }
+  if (derivative_source == DerivativeSource::filtered_difference && sample_period_s == 0.0 &&
+      derivative_filter_time_constant_s == 0.0) {
+    out.push_back({"derivative_filter_time_constant_s", kTauContinuous, "0"});
+  }
+  return out;
+}
+
+ControllerEntry pid_registry_entry() {
+  return controller_entry<PidParams>(
+      "pid", "PID on the position error, eq. (29) (docs/sampling.md for its sampled forms)", parse_pid,
+      [](const PidParams& p, const Scenario&) { return std::make_unique<Pid>(p); }, true);
+}
+
+Pid::Pid(PidParams params) : p_(params) { throw_if_invalid("pid", p_.validate()); }
 
 bool Pid::filtered() const noexcept { return p_.derivative_source == DerivativeSource::filtered_difference; }
 

@@ -11,6 +11,8 @@
 #include <fmt/ranges.h>
 #include <nlohmann/json.hpp>
 
+#include "cats/names.hpp"
+
 namespace cats {
 
 void write_file_atomic(const std::filesystem::path& file, const std::string& text) {
@@ -61,9 +63,8 @@ std::string metrics_json(const Scenario& scenario, const RunOutput& run) {
   j["scenario_file"] = scenario.file.string();
   j["controller"] = run.controller;
   j["plant"] = scenario.plant_model;
-  j["mode"] = scenario.sim.mode == ControlMode::sampled ? "sampled" : "continuous";
-  const IntegratorMethod method = scenario.sim.integrator.method;
-  j["integrator"] = method == IntegratorMethod::rk4 ? "rk4" : method == IntegratorMethod::cvode ? "cvode" : "dopri5";
+  j["mode"] = enum_name(control_mode_names(), scenario.sim.mode);
+  j["integrator"] = enum_name(integrator_names(), scenario.sim.integrator.method);
   j["complete"] = run.result.complete;
   if (!run.result.complete) {
     j["interrupted"] = run.result.interrupted;  // stopped by SIGINT / SIGTERM, not diverged

@@ -1,5 +1,7 @@
 #include "cats/plant/reduced.hpp"
 
+#include <fmt/format.h>
+
 #include <cmath>
 
 namespace cats {
@@ -16,7 +18,36 @@ double valve_flow_m3_per_s(const ReducedParams& p, double u_v, double p1_pa) noe
 
 ReducedPlant::ReducedPlant(ReducedParams params, ReducedInitialState initial, Signal load_force_n,
                            double load_lever_arm_m)
-    : p_(params), x0_(initial), load_force_n_(std::move(load_force_n)), load_lever_arm_m_(load_lever_arm_m) {}
+    : p_(params), x0_(initial), load_force_n_(std::move(load_force_n)), load_lever_arm_m_(load_lever_arm_m) {
+  throw_if_invalid("reduced plant", p_.validate());
+}
+
+std::vector<ParamProblem> ReducedParams::validate() const {
+  // The ranges of the scenario loader's [plant] (docs/scenario.md gives the reason for each bound).
+  constexpr double bar = 1e5, max_pressure = 1e9;
+  std::vector<ParamProblem> out;
+  Range::positive(1e20).check("inertia_kg_m2", inertia_kg_m2, out);
+  Range::positive(100.0).check("piston_area_m2", piston_area_m2, out);
+  Range::positive(1e3).check("initial_volume_m3", initial_volume_m3, out);
+  Range::positive(100.0).check("lever_arm_m", lever_arm_m, out);
+  Range::closed(bar, max_pressure).check("supply_pressure_pa", supply_pressure_pa, out);
+  Range::non_negative(max_pressure).check("tank_pressure_pa", tank_pressure_pa, out);
+  Range::non_negative(max_pressure).check("passive_pressure_pa", passive_pressure_pa, out);
+  Range::positive(1e-3).check("valve_gain_m3_per_s_v_sqrt_pa", valve_gain_m3_per_s_v_sqrt_pa, out);
+  Range::closed(1e6, 1e11).check("bulk_modulus_pa", bulk_modulus_pa, out);
+  Range::non_negative(1e-6).check("leakage_m3_per_s_pa", leakage_m3_per_s_pa, out);
+  Range::non_negative(1e12).check("damping_n_m_s", damping_n_m_s, out);
+  if (!(supply_pressure_pa > tank_pressure_pa)) {
+    out.push_back({"supply_pressure_pa", fmt::format("supply pressure > tank pressure ({} Pa)", tank_pressure_pa),
+                   fmt::format("{} Pa", supply_pressure_pa)});
+  }
+  if (passive_pressure_pa < tank_pressure_pa || passive_pressure_pa > supply_pressure_pa) {
+    out.push_back({"passive_pressure_pa",
+                   fmt::format("a pressure within [Pt, Ps] = [{}, {}] Pa", tank_pressure_pa, supply_pressure_pa),
+                   fmt::format("{} Pa", passive_pressure_pa)});
+  }
+  return out;
+}
 
 void ReducedPlant::initial_state(std::span<double> x) const noexcept {
   x[0] = x0_.x_m;

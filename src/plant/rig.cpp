@@ -44,6 +44,7 @@ void make_ideal(RigParams& p) noexcept {
 RigPlant::RigPlant(ReducedParams table1, RigParams rig, ReducedInitialState initial, Signal load_force_n,
                    double load_lever_arm_m)
     : p_(table1), r_(rig), x0_(initial), load_force_n_(std::move(load_force_n)), load_lever_arm_m_(load_lever_arm_m) {
+  throw_if_invalid("rig plant ([plant] parameters)", p_.validate());
   const RigCylinders& c = r_.cylinders;
   const double pi = std::numbers::pi;
   cap_area_ = c.ideal ? p_.piston_area_m2 : pi / 4.0 * c.bore_m * c.bore_m;

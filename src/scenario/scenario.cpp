@@ -9,6 +9,7 @@
 #include <fmt/ranges.h>
 #include "toml.hpp"
 
+#include "cats/names.hpp"
 #include "input.hpp"
 #include "rig_params.hpp"
 #include "section.hpp"
@@ -92,9 +93,7 @@ namespace detail {
 // A load or reference signal. unit is the suffix its value keys carry: "n" or "m".
 Signal parse_signal(Section& sec, const std::string& unit, const std::string& default_type,
                     const std::filesystem::path& base_dir) {
-  std::vector<std::string> kinds = {"constant", "step", "ramp", "sine", "table", "csv"};
-  if (unit == "n") kinds.insert(kinds.begin(), "paper");
-  const std::string type = sec.choice("type", default_type, kinds);
+  const std::string type = sec.choice("type", default_type, signal_type_names(unit == "n"));
   auto key = [&unit](const char* stem) { return fmt::format("{}_{}", stem, unit); };
   // Values: |F| <= 1e12 N (2e5 times eq. 28's peak), |x| <= 100 m; slopes reach that in 1 ms;
   // times within 1e9 s; frequencies up to 10 kHz (100 times the servo valve's bandwidth).
@@ -145,7 +144,7 @@ Signal parse_signal(Section& sec, const std::string& unit, const std::string& de
   }
 }
 
-ReducedParams parse_reduced(Section& sec, ReducedParams p, std::vector<std::string>& warnings) {
+ReducedParams parse_reduced(SectionReader& sec, ReducedParams p, std::vector<std::string>& warnings) {
   // Ranges: wide but physical (docs/scenario.md gives the reason for each bound).
   p.inertia_kg_m2 = sec.number("inertia_kg_m2", p.inertia_kg_m2, Range::positive(1e20));
   p.piston_area_m2 = sec.number("piston_area_m2", p.piston_area_m2, Range::positive(100.0));
@@ -282,6 +281,10 @@ Signal load_csv_signal(const std::filesystem::path& file, const std::string& tim
   return Signal(Signal::Table{std::move(t), std::move(v)});
 }
 
+namespace {
+Scenario read_scenario(const toml::table& root, const std::filesystem::path& file);
+}  // namespace
+
 Scenario load_scenario(const std::filesystem::path& file, const std::vector<std::string>& overrides) {
   const std::string fname = file.string();
   const std::string text = detail::read_input_file(file, "scenario", detail::kMaxScenarioBytes);
@@ -293,10 +296,15 @@ Scenario load_scenario(const std::filesystem::path& file, const std::vector<std:
     throw ScenarioError(fmt::format("{}:{}: TOML syntax error: {}", fname, e.source().begin.line, e.description()));
   }
   for (const std::string& o : overrides) apply_override(root, o);
+  return read_scenario(root, file);
+}
 
-  static const std::set<std::string, std::less<>> kSections = {"scenario", "plant",   "initial", "load",      "reference",
-                                                               "control",  "pid",     "dobapc",  "integrator", "sensors", "rig",
-                                                               "limits"};
+namespace {
+
+Scenario read_scenario(const toml::table& root, const std::filesystem::path& file) {
+  const std::string fname = file.string();
+  std::set<std::string, std::less<>> kSections(reserved_section_names().begin(), reserved_section_names().end());
+  for (const std::string& c : controller_names()) kSections.insert(c);
   for (auto&& [key, node] : root) {
     if (!kSections.count(key.str())) {
       throw UnknownKeyError(fmt::format("{}: unknown section or key '{}' (known sections: {})", detail::where(fname, &node),
@@ -371,8 +379,7 @@ Scenario load_scenario(const std::filesystem::path& file, const std::vector<std:
 
   Section control = section(root, "control", fname);
   sc.controller = control.choice("controller", "pid", controller_names());
-  const std::string mode = control.choice("mode", "continuous", {"continuous", "sampled"});
-  sc.sim.mode = mode == "sampled" ? ControlMode::sampled : ControlMode::continuous;
+  sc.sim.mode = control.enumeration("mode", ControlMode::continuous, control_mode_names());
   sc.sim.sample_period_s = control.number("sample_period_s", 1e-3, Range::positive(10.0));
   if (sc.sim.mode == ControlMode::sampled && sc.sim.duration_s / sc.sim.sample_period_s > lim.max_samples) {
     control.fail("sample_period_s", fmt::format("expected at most {:g} samples (duration_s / sample_period_s; "
@@ -410,8 +417,7 @@ Scenario load_scenario(const std::filesystem::path& file, const std::vector<std:
                                                 sc.reduced.tank_pressure_pa, sc.reduced.supply_pressure_pa)));
   }
   ss.pressure_noise_pa = sens.number("pressure_noise_pa", 0.0, Range::non_negative(1e8));
-  const std::string vsrc = sens.choice("velocity_source", "measured", {"measured", "differentiated"});
-  ss.velocity_source = vsrc == "differentiated" ? VelocitySource::differentiated : VelocitySource::measured;
+  ss.velocity_source = sens.enumeration("velocity_source", VelocitySource::measured, velocity_source_names());
   ss.velocity_filter_time_constant_s = sens.number("velocity_filter_time_constant_s", 0.0, Range::non_negative(100.0));
   if (ss.velocity_source == VelocitySource::measured && ss.velocity_filter_time_constant_s > 0.0) {
     sens.fail("velocity_filter_time_constant_s", "has no effect unless velocity_source = \"differentiated\"");
@@ -428,82 +434,17 @@ Scenario load_scenario(const std::filesystem::path& file, const std::vector<std:
   }
   sens.finish();
 
-  Section pid = section(root, "pid", fname);
-  // 10 V per nm, per nm·s and per µm/s: far beyond any gain a 1 µm sensor can use.
-  sc.pid.kp_v_per_m = pid.number("kp_v_per_m", sc.pid.kp_v_per_m, Range::non_negative(1e10));
-  sc.pid.ki_v_per_m_s = pid.number("ki_v_per_m_s", sc.pid.ki_v_per_m_s, Range::non_negative(1e10));
-  sc.pid.kd_v_s_per_m = pid.number("kd_v_s_per_m", sc.pid.kd_v_s_per_m, Range::non_negative(1e7));
-  sc.pid.anti_windup = pid.boolean("anti_windup", false);
-  const std::string pdisc = pid.choice("discretisation", "euler", {"euler", "backward_euler", "tustin"});
-  sc.pid.discretisation = pdisc == "tustin"           ? PidDiscretisation::tustin
-                          : pdisc == "backward_euler" ? PidDiscretisation::backward_euler
-                                                      : PidDiscretisation::euler;
-  const std::string dsrc = pid.choice("derivative_source", "measured", {"measured", "filtered_difference"});
-  sc.pid.derivative_source = dsrc == "filtered_difference" ? DerivativeSource::filtered_difference : DerivativeSource::measured;
-  sc.pid.derivative_filter_time_constant_s = pid.number("derivative_filter_time_constant_s",
-                                                        sc.pid.derivative_filter_time_constant_s, Range::non_negative(100.0));
-  if (sc.pid.derivative_source == DerivativeSource::filtered_difference && !sampled &&
-      !(sc.pid.derivative_filter_time_constant_s > 0.0)) {
-    pid.fail("derivative_filter_time_constant_s", "expected > 0 in continuous mode (0 is a pure difference, sampled mode only)");
+  // Every registered controller's section, whichever controller runs (so that a typo in one is
+  // found on every run): the controller's own parser, over the sections read so far.
+  for (const std::string& name : controller_names()) {
+    Section sec = section(root, name, fname);
+    sc.controller_params[name] = controller_entry_for(name).parse(sec, ControllerContext{sc, sc.warnings});
+    sec.finish();
   }
-  sc.pid.sample_period_s = sampled ? sc.sim.sample_period_s : 0.0;
-  sc.pid.initial_position_m = sc.initial.x_m;
-  pid.finish();
-
-  Section dob = section(root, "dobapc", fname);
-  DobapcParams& d = sc.dobapc;
-  // Adaptation gains (Table 2: 1e-3 to 1.25e12) up to 1e20; observer and surface rates (1/s) and
-  // the η gains up to 1e7, far above what a 1 ms loop or a 100 Hz valve can follow.
-  for (auto [key, field] : {std::pair{"beta1", &d.beta1}, {"beta2", &d.beta2}, {"beta3", &d.beta3}, {"beta4", &d.beta4}}) {
-    *field = dob.number(key, *field, Range::positive(1e20));
-  }
-  for (auto [key, field] : {std::pair{"eta1", &d.eta1}, {"eta2", &d.eta2}, {"alpha", &d.alpha}, {"lambda", &d.lambda}}) {
-    *field = dob.number(key, *field, Range::positive(1e7));
-  }
-  // Torques within 1e12 N·m and B within 1e15 N·m·s (eq. 28's peak torque is 5e6 N·m).
-  constexpr Range torque = Range::symmetric(1e12), damping = Range::symmetric(1e15);
-  d.t_hat0_nm = dob.number("t_hat0_nm", d.t_hat0_nm, torque);
-  d.b_hat0_n_m_s = dob.number("b_hat0_n_m_s", d.b_hat0_n_m_s, damping);
-  d.t_min_nm = dob.optional_number("t_min_nm", torque);
-  d.t_max_nm = dob.optional_number("t_max_nm", torque);
-  d.b_min_n_m_s = dob.optional_number("b_min_n_m_s", damping);
-  d.b_max_n_m_s = dob.optional_number("b_max_n_m_s", damping);
-  d.acceleration = dob.choice("acceleration_source", "observer", {"observer", "none"}) == "none"
-                       ? AccelerationSource::none
-                       : AccelerationSource::observer;
-  const std::string ddisc = dob.choice("discretisation", "euler", {"euler", "zoh"});
-  d.discretisation = ddisc == "zoh" ? DobapcDiscretisation::zoh : DobapcDiscretisation::euler;
-  d.sample_period_s = sampled ? sc.sim.sample_period_s : 0.0;
-  d.min_valve_pressure_drop_pa =
-      dob.number("min_valve_pressure_drop_pa", d.min_valve_pressure_drop_pa, Range::positive(detail::kMaxPressure_pa));
-  // The controller's nominal model: the plant's parameters unless [dobapc.model] says otherwise.
-  dob.mark("model");
-  const toml::node* model_node = dob.raw("model");
-  if (model_node && !model_node->is_table()) dob.expected("model", "a table of plant parameters");
-  Section model(model_node ? model_node->as_table() : nullptr, "dobapc.model", fname);
-  d.model = parse_reduced(model, sc.reduced, sc.warnings);
-  model.finish();
-  const double bound = default_torque_bound_nm(d.model);
-  {
-    const double lo = d.t_min_nm.value_or(-bound), hi = d.t_max_nm.value_or(bound);
-    if (d.t_hat0_nm < lo || d.t_hat0_nm > hi) {
-      dob.fail("t_hat0_nm", fmt::format("expected an initial estimate within the projection bounds [{:.6g}, {:.6g}] N·m, got {:.6g}",
-                                        lo, hi, d.t_hat0_nm));
-    }
-  }
-  if (d.t_min_nm.value_or(-bound) >= d.t_max_nm.value_or(bound)) {
-    dob.fail(d.t_max_nm ? "t_max_nm" : "t_min_nm", fmt::format("expected t_min_nm < t_max_nm, got [{}, {}]",
-                                                              d.t_min_nm.value_or(-bound), d.t_max_nm.value_or(bound)));
-  }
-  if (d.b_min_n_m_s && d.b_max_n_m_s && *d.b_min_n_m_s >= *d.b_max_n_m_s) {
-    dob.fail("b_max_n_m_s", fmt::format("expected b_min_n_m_s < b_max_n_m_s, got [{}, {}]", *d.b_min_n_m_s, *d.b_max_n_m_s));
-  }
-  dob.finish();
 
   Section integ = section(root, "integrator", fname);
   IntegratorSettings& is = sc.sim.integrator;
-  const std::string method = integ.choice("method", "dopri5", {"rk4", "dopri5", "cvode"});
-  is.method = method == "rk4" ? IntegratorMethod::rk4 : method == "cvode" ? IntegratorMethod::cvode : IntegratorMethod::dopri5;
+  is.method = integ.enumeration("method", IntegratorMethod::dopri5, integrator_names());
   // Tolerances: relative errors, between 1e-15 (a few ulp) and 0.1 (10 %).
   is.step_s = integ.number("step_s", is.step_s, Range::positive(1.0));
   is.rel_tol = integ.number("rel_tol", is.rel_tol, Range::closed(1e-15, 0.1));
@@ -525,6 +466,46 @@ Scenario load_scenario(const std::filesystem::path& file, const std::vector<std:
   return sc;
 }
 
+}  // namespace
+
+const std::vector<std::string>& reserved_section_names() {
+  static const std::vector<std::string> names = {"scenario", "limits",     "plant",   "initial", "load", "reference",
+                                                 "control",  "integrator", "sensors", "rig"};
+  return names;
+}
+
+ReducedParams read_reduced_params(SectionReader& sec, ReducedParams p, std::vector<std::string>& warnings) {
+  return parse_reduced(sec, p, warnings);
+}
+
+std::vector<KeyDescription> describe_scenario_keys() {
+  std::vector<KeyDescription> keys;
+  detail::key_sink = &keys;
+  struct Reset {
+    ~Reset() { detail::key_sink = nullptr; }
+  } reset;
+  const std::string file = "(cats list)";
+  (void)read_scenario(toml::table{}, file);
+  // Each signal type's keys (the empty file showed the default types' only).
+  for (const bool load : {true, false}) {
+    for (const std::string& type : signal_type_names(load)) {
+      toml::table t{{"type", type}};
+      if (type == "csv") t.insert_or_assign("file", "/nonexistent/cats-list.csv");
+      if (type == "table") {
+        t.insert_or_assign("time_s", toml::array{0.0});
+        t.insert_or_assign(load ? "value_n" : "value_m", toml::array{0.0});
+      }
+      Section sec(&t, fmt::format("{} (type = \"{}\")", load ? "load" : "reference", type), file);
+      try {
+        (void)parse_signal(sec, load ? "n" : "m", "constant", "/");
+      } catch (const ScenarioError&) {
+        // a table or csv signal without its data: the keys asked for so far are recorded
+      }
+    }
+  }
+  return keys;
+}
+
 std::string scenario_name_problem(std::string_view name) {
   if (name.empty()) return "it is empty";
   if (name.size() > 100) return fmt::format("it is {} bytes long", name.size());
@@ -535,23 +516,6 @@ std::string scenario_name_problem(std::string_view name) {
     if (u < 0x20 || u == 0x7F) return fmt::format("it contains the control character 0x{:02X}", u);
   }
   return {};
-}
-
-std::vector<std::string> controller_names() { return {"pid", "dobapc"}; }
-std::vector<std::string> plant_names() { return {"reduced", "rig"}; }
-
-std::unique_ptr<Controller> make_controller(const Scenario& sc, const std::string& name) {
-  if (name == "pid") return std::make_unique<Pid>(sc.pid);
-  if (name == "dobapc") return std::make_unique<Dobapc>(sc.dobapc);
-  throw ScenarioError(fmt::format("unknown controller '{}' (known: {})", name, fmt::join(controller_names(), ", ")));
-}
-
-std::unique_ptr<Plant> make_plant(const Scenario& sc) {
-  if (sc.plant_model == "reduced") {
-    return std::make_unique<ReducedPlant>(sc.reduced, sc.initial, sc.load_force_n, sc.load_lever_arm_m);
-  }
-  if (sc.plant_model == "rig") return std::make_unique<RigPlant>(sc.reduced, sc.rig, sc.initial, sc.load_force_n, sc.load_lever_arm_m);
-  throw ScenarioError(fmt::format("unknown plant model '{}' (known: {})", sc.plant_model, fmt::join(plant_names(), ", ")));
 }
 
 }  // namespace cats

@@ -14,34 +14,16 @@
 #include <fmt/ranges.h>
 #include "toml.hpp"
 
+#include "cats/params.hpp"
+#include "cats/registry.hpp"
 #include "cats/scenario/scenario.hpp"
 
 namespace cats::detail {
 
-// The interval a key's value must lie in: [lo, hi], or (lo, hi] when lo_open. Every number a
-// scenario gives has one, wide but physical (docs/scenario.md says why for each), so that a typo
-// such as 1e300 is an input error and not a run that "completes" on nonsense.
-struct Range {
-  double lo;
-  double hi;
-  bool lo_open = false;
+using cats::Range;
 
-  // (0, hi]
-  static constexpr Range positive(double hi) { return {0.0, hi, true}; }
-  // [0, hi]
-  static constexpr Range non_negative(double hi) { return {0.0, hi, false}; }
-  // [lo, hi]
-  static constexpr Range closed(double lo, double hi) { return {lo, hi, false}; }
-  // [-bound, bound]
-  static constexpr Range symmetric(double bound) { return {-bound, bound, false}; }
-
-  [[nodiscard]] bool contains(double v) const {
-    return std::isfinite(v) && (lo_open ? v > lo : v >= lo) && v <= hi;
-  }
-  [[nodiscard]] std::string text() const {
-    return fmt::format("a finite number {} {:g} and <= {:g}", lo_open ? ">" : ">=", lo, hi);
-  }
-};
+// `cats list`: while set, every Section records the keys its getters are asked for.
+inline thread_local std::vector<KeyDescription>* key_sink = nullptr;
 
 // The number a node holds. An integer is converted even where it has no exact double (above
 // 2^53), so that an out-of-range integer is reported as itself rather than as "nan".
@@ -80,21 +62,22 @@ inline std::string where(const std::string& file, const toml::node* n) {
 
 // One [section] of the file: typed getters that remember which keys were read, and a finish()
 // that rejects the rest. Every error names file, line, section.key and what was expected.
-class Section {
+class Section final : public SectionReader {
  public:
+  using SectionReader::fail;
   Section(const toml::table* table, std::string name, const std::string& file)
       : table_(table), name_(std::move(name)), file_(file) {}
 
   [[nodiscard]] bool present() const { return table_ != nullptr; }
-  [[nodiscard]] bool has(std::string_view key) const { return table_ && table_->get(key); }
+  [[nodiscard]] bool has(std::string_view key) const override { return table_ && table_->get(key); }
 
-  [[noreturn]] void fail(std::string_view key, const std::string& message) const {
+  [[noreturn]] void fail(std::string_view key, const std::string& message) const override {
     const toml::node* n = table_ ? table_->get(key) : nullptr;
     throw ScenarioError(fmt::format("{}: {}.{}: {}", where(n), name_, key, message));
   }
 
   // "file:line: section.key: message", for a warning about a value that loads.
-  [[nodiscard]] std::string note(std::string_view key, const std::string& message) const {
+  [[nodiscard]] std::string note(std::string_view key, const std::string& message) const override {
     const toml::node* n = table_ ? table_->get(key) : nullptr;
     return fmt::format("{}: {}.{}: {}", where(n), name_, key, message);
   }
@@ -104,7 +87,8 @@ class Section {
     fail(key, fmt::format("expected {}, got {}", what, describe_node(*n)));
   }
 
-  double number(std::string_view key, double def, Range range) {
+  double number(std::string_view key, double def, Range range, KeyDoc doc = {}) override {
+    record(key, fmt::format("{}", def), range.text(), doc);
     const toml::node* n = take(key);
     if (!n) return def;
     if (!n->is_number()) expected(key, fmt::format("a number ({})", range.text()));
@@ -113,19 +97,21 @@ class Section {
     return v;
   }
 
-  std::optional<double> optional_number(std::string_view key, Range range) {
+  std::optional<double> optional_number(std::string_view key, Range range, KeyDoc doc = {}) override {
+    record(key, "unset", range.text(), doc);
     if (!has(key)) {
       take(key);
       return std::nullopt;
     }
-    return number(key, 0.0, range);
+    return read_number(key, range);
   }
 
   // An integer in [lo, hi] (a float with an integral value is accepted, e.g. 1e3).
-  long long integer(std::string_view key, long long def, long long lo, long long hi) {
+  long long integer(std::string_view key, long long def, long long lo, long long hi, KeyDoc doc = {}) override {
+    const std::string what = fmt::format("an integer in [{}, {}]", lo, hi);
+    record(key, fmt::format("{}", def), what, doc);
     const toml::node* n = take(key);
     if (!n) return def;
-    const std::string what = fmt::format("an integer in [{}, {}]", lo, hi);
     if (!n->is_number()) expected(key, what);
     if (n->is_integer()) {  // compared as an integer: above 2^53 a double would round into range
       const std::int64_t i = n->value<std::int64_t>().value_or(0);
@@ -139,29 +125,34 @@ class Section {
     return static_cast<long long>(v);
   }
 
-  bool boolean(std::string_view key, bool def) {
+  bool boolean(std::string_view key, bool def, KeyDoc doc = {}) override {
+    record(key, def ? "true" : "false", "true or false", doc);
     const toml::node* n = take(key);
     if (!n) return def;
     if (!n->is_boolean()) expected(key, "true or false");
     return n->value_or(def);
   }
 
-  std::string string(std::string_view key, std::string def) {
+  std::string string(std::string_view key, std::string def, KeyDoc doc = {}) override {
+    record(key, fmt::format("\"{}\"", def), "a string", doc);
     const toml::node* n = take(key);
     if (!n) return def;
     if (!n->is_string()) expected(key, "a string");
     return n->value_or(def);
   }
 
-  std::string choice(std::string_view key, std::string def, const std::vector<std::string>& allowed) {
-    std::string v = string(key, def);
+  std::string choice(std::string_view key, std::string def, const std::vector<std::string>& allowed,
+                     KeyDoc doc = {}) override {
+    record(key, fmt::format("\"{}\"", def), fmt::format("one of {}", fmt::join(allowed, ", ")), doc);
+    std::string v = read_string(key, def);
     if (std::find(allowed.begin(), allowed.end(), v) == allowed.end()) {
       expected(key, fmt::format("one of {}", fmt::join(allowed, ", ")));
     }
     return v;
   }
 
-  std::vector<double> numbers(std::string_view key, Range range) {
+  std::vector<double> numbers(std::string_view key, Range range, KeyDoc doc = {}) {
+    record(key, "required", "an array of " + range.text().substr(2) + "s", doc);
     const toml::node* n = take(key);
     if (!n) fail(key, "missing (an array of numbers is required)");
     const toml::array* arr = n->as_array();
@@ -177,11 +168,23 @@ class Section {
     return out;
   }
 
+  // [name.key]: a sub-table (absent: an empty one). what says what the key holds, for the error.
+  [[nodiscard]] Section table(std::string_view key, const std::string& what) {
+    mark(key);
+    const toml::node* n = raw(key);
+    if (n && !n->is_table()) expected(key, what);
+    return Section(n ? n->as_table() : nullptr, name_ + "." + std::string(key), file_);
+  }
+
+  [[nodiscard]] std::unique_ptr<SectionReader> sub_table(std::string_view key, const std::string& what) override {
+    return std::make_unique<Section>(table(key, what));
+  }
+
   [[nodiscard]] const toml::node* raw(std::string_view key) const { return table_ ? table_->get(key) : nullptr; }
   void mark(std::string_view key) { used_.emplace(key); }
 
   // Rejects every key not read. Call after all getters.
-  void finish() const {
+  void finish() const override {
     if (!table_) return;
     for (auto&& [key, node] : *table_) {
       if (used_.count(key.str())) continue;
@@ -195,6 +198,27 @@ class Section {
   [[nodiscard]] const std::string& name() const { return name_; }
 
  private:
+  double read_number(std::string_view key, Range range) {
+    const toml::node* n = take(key);
+    if (!n->is_number()) expected(key, fmt::format("a number ({})", range.text()));
+    const double v = node_number(*n);
+    if (!range.contains(v)) fail(key, fmt::format("expected {}, got {}", range.text(), number_text(*n)));
+    return v;
+  }
+  std::string read_string(std::string_view key, const std::string& def) {
+    const toml::node* n = take(key);
+    if (!n) return def;
+    if (!n->is_string()) expected(key, "a string");
+    return n->value_or(def);
+  }
+  void record(std::string_view key, std::string def, std::string allowed, KeyDoc doc) const {
+    if (!key_sink) return;
+    for (const KeyDescription& k : *key_sink) {
+      if (k.section == name_ && k.key == key) return;
+    }
+    key_sink->push_back({name_, std::string(key), std::string(doc.unit), std::move(def), std::move(allowed), std::string(doc.text)});
+  }
+
   const toml::node* take(std::string_view key) {
     used_.emplace(key);
     return table_ ? table_->get(key) : nullptr;
@@ -226,6 +250,6 @@ std::string below_one_bar(double v_pa);
 
 // Table 1 parameters read over defaults p, each within its range, then related (Pt < Ps,
 // P2 in [Pt, Ps]). Plausibility warnings ("file:line: key: ...") are appended to warnings.
-ReducedParams parse_reduced(Section& sec, ReducedParams p, std::vector<std::string>& warnings);
+ReducedParams parse_reduced(SectionReader& sec, ReducedParams p, std::vector<std::string>& warnings);
 
 }  // namespace cats::detail

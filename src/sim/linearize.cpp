@@ -1,5 +1,8 @@
 #include "cats/sim/linearize.hpp"
 
+#include "cats/control/dobapc.hpp"
+#include "cats/control/pid.hpp"
+
 #include <algorithm>
 #include <cmath>
 #include <limits>
@@ -199,8 +202,8 @@ ScenarioLinearization linearize_scenario(const Scenario& scenario, const std::st
   Scenario sc = scenario;
   sc.sim.mode = ControlMode::continuous;
   sc.sim.sampling = SamplingEffects{};
-  sc.pid.sample_period_s = 0.0;
-  sc.dobapc.sample_period_s = 0.0;
+  sc.params<PidParams>("pid").sample_period_s = 0.0;  // (issue 9 item 2 removes these copies)
+  sc.params<DobapcParams>("dobapc").sample_period_s = 0.0;
   const auto plant = make_plant(sc);
   const auto controller = make_controller(sc, controller_name);
   ScenarioLinearization out;
@@ -232,8 +235,8 @@ ScenarioLinearization linearize_scenario(const Scenario& scenario, const std::st
   if (sampled) {
     const auto sampled_controller = [&] {
       Scenario s = sc;
-      s.pid.sample_period_s = sc.sim.sample_period_s;
-      s.dobapc.sample_period_s = sc.sim.sample_period_s;
+      s.params<PidParams>("pid").sample_period_s = sc.sim.sample_period_s;
+      s.params<DobapcParams>("dobapc").sample_period_s = sc.sim.sample_period_s;
       return make_controller(s, controller_name);
     }();
     out.sampled = linearize_sampled(*smooth_plant, *sampled_controller, sc.reference_m, sc.sim.command_limit_v,

@@ -43,19 +43,14 @@
 #include <Eigen/Core>
 
 #include "cats/control/controller.hpp"
+#include "cats/params.hpp"
 #include "cats/plant/reduced.hpp"
+#include "cats/registry.hpp"
 
 namespace cats {
 
-// One invalid parameter: the key (as in the TOML section), what was expected, what was given.
-// (Meant to move to a shared header once every parameter struct has validate(): issue 9 item 3.)
-struct ParamProblem {
-  std::string key;
-  std::string expected;
-  std::string got;
-};
-
 enum class AdrcDiscretisation { euler, zoh };
+[[nodiscard]] const NameTable<AdrcDiscretisation>& adrc_discretisation_names();
 
 // The input gain of eq. (7) about x1 = 0, P1 holding load_torque_nm (P1 = P2 + T/(2AL)), on the
 // feeding edge: b = 2AL²/J · βe/V0 · kq·kv·√(Ps − P1)/2 (m/s³ per V). The draining edge has
@@ -84,6 +79,10 @@ struct AdrcParams {
   // Problems that only a sampled loop of this period has (euler: ω_o·Ts < 2), plus validate()'s.
   [[nodiscard]] std::vector<ParamProblem> validate_sampled(double sample_period_s) const;
 };
+
+// The registry entry: "adrc", its [adrc] section (the keys above but initial_position_m, which a
+// scenario takes from [initial] x_m) and its factory (src/control/builtin.cpp).
+[[nodiscard]] ControllerEntry adrc_registry_entry();
 
 class Adrc final : public Controller {
  public:

@@ -24,9 +24,12 @@
 // Both then clamp T̂ (and a bounded B̂) into its bounds, so eq. (12) holds after every update.
 #include <array>
 #include <optional>
+#include <vector>
 
 #include "cats/control/controller.hpp"
+#include "cats/params.hpp"
 #include "cats/plant/reduced.hpp"
+#include "cats/registry.hpp"
 
 namespace cats {
 
@@ -36,6 +39,8 @@ enum class AccelerationSource {
   none,      // ẋ2 ≈ 0 in ẏ3 (a plausible shortcut; kept to show that it destabilises the loop)
 };
 enum class DobapcDiscretisation { euler, zoh };
+[[nodiscard]] const NameTable<AccelerationSource>& acceleration_source_names();
+[[nodiscard]] const NameTable<DobapcDiscretisation>& dobapc_discretisation_names();
 
 struct DobapcParams {
   // Table 2.
@@ -66,7 +71,14 @@ struct DobapcParams {
   double sample_period_s = 0.0;
   // The controller's nominal model (Table 1 by default, the plant's values in a scenario).
   ReducedParams model;
+
+  // Every problem (key as in [dobapc], the model's as "model.key"): values within [dobapc]'s
+  // ranges, T̂(0) within the projection bounds, t_min < t_max, b_min < b_max. Empty when valid.
+  [[nodiscard]] std::vector<ParamProblem> validate() const;
 };
+
+// The registry entry: "dobapc", its [dobapc] section and its factory (src/control/builtin.cpp).
+[[nodiscard]] ControllerEntry dobapc_registry_entry();
 
 class Dobapc final : public Controller {
  public:
@@ -81,6 +93,7 @@ class Dobapc final : public Controller {
     double u_x, r_sqrt_pa, u_v;
   };
 
+  // Throws std::invalid_argument listing every problem of params.validate().
   explicit Dobapc(DobapcParams params);
 
   [[nodiscard]] std::string_view name() const noexcept override { return "dobapc"; }

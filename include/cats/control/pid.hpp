@@ -17,13 +17,18 @@
 // Optional anti-windup by conditional integration (the integral stops while the command is
 // limited and e would drive it further); off by default so that eq. (29) is what runs.
 #include <array>
+#include <vector>
 
 #include "cats/control/controller.hpp"
+#include "cats/params.hpp"
+#include "cats/registry.hpp"
 
 namespace cats {
 
 enum class PidDiscretisation { euler, backward_euler, tustin };
 enum class DerivativeSource { measured, filtered_difference };
+[[nodiscard]] const NameTable<PidDiscretisation>& pid_discretisation_names();
+[[nodiscard]] const NameTable<DerivativeSource>& derivative_source_names();
 
 struct PidParams {
   double kp_v_per_m = 2000.0;
@@ -38,13 +43,21 @@ struct PidParams {
   double sample_period_s = 0.0;
   // w(0): the differentiator starts settled at the initial position (scenario [initial] x_m).
   double initial_position_m = 0.0;
+
+  // Every problem (key as in [pid], expected, got): gains within [pid]'s ranges, τ > 0 unless
+  // sampled, enums in range. Empty when valid.
+  [[nodiscard]] std::vector<ParamProblem> validate() const;
 };
+
+// The registry entry: "pid", its [pid] section and its factory (src/control/builtin.cpp).
+[[nodiscard]] ControllerEntry pid_registry_entry();
 
 class Pid final : public Controller {
  public:
   static constexpr std::array<std::string_view, 2> kStateNames{"integral_error_m_s", "position_filter_m"};
 
-  explicit Pid(PidParams params) : p_(params) {}
+  // Throws std::invalid_argument listing every problem of params.validate().
+  explicit Pid(PidParams params);
 
   [[nodiscard]] std::string_view name() const noexcept override { return "pid"; }
   // The filter memory w exists only with derivative_source = filtered_difference.

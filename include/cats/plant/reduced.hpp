@@ -7,6 +7,9 @@
 // chamber held at P2, and the load torque T(t) = L_load·F(t).
 #include <array>
 #include <string_view>
+#include <vector>
+
+#include "cats/params.hpp"
 
 #include "cats/plant/plant.hpp"
 #include "cats/signal.hpp"
@@ -26,6 +29,10 @@ struct ReducedParams {
   double bulk_modulus_pa = 1e9;                  // βe
   double leakage_m3_per_s_pa = 1e-14;            // Ct
   double damping_n_m_s = 0.0;                    // B, our assumption (paper gives no value)
+
+  // Every problem (key as in [plant], expected, got): each value within the loader's range
+  // (docs/scenario.md), Ps > Pt and P2 within [Pt, Ps]. Empty when valid.
+  [[nodiscard]] std::vector<ParamProblem> validate() const;
 };
 
 struct ReducedInitialState {
@@ -49,6 +56,7 @@ class ReducedPlant final : public Plant {
   static constexpr std::size_t kStates = 3;
   static constexpr std::array<std::string_view, kStates> kStateNames{"x_m", "v_mps", "p1_pa"};
 
+  // Throws std::invalid_argument listing every problem of params.validate().
   ReducedPlant(ReducedParams params, ReducedInitialState initial, Signal load_force_n,
                double load_lever_arm_m);
 

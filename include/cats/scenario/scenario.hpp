@@ -2,7 +2,9 @@
 // Scenario files (TOML). Every key carries its SI unit in its name; every key is optional and
 // defaults to the paper (Tables 1–2, eq. 28, x_d = 0), except that unknown keys are errors.
 // See docs/scenario.md for the full list.
+#include <any>
 #include <filesystem>
+#include <map>
 #include <memory>
 #include <stdexcept>
 #include <cstdint>
@@ -11,10 +13,9 @@
 #include <vector>
 
 #include "cats/control/controller.hpp"
-#include "cats/control/dobapc.hpp"
-#include "cats/control/pid.hpp"
 #include "cats/plant/reduced.hpp"
 #include "cats/plant/rig.hpp"
+#include "cats/registry.hpp"
 #include "cats/signal.hpp"
 #include "cats/sim/simulate.hpp"
 
@@ -46,12 +47,28 @@ struct Scenario {
   std::string controller = "pid";
   std::uint64_t seed = 1;  // [scenario] seed: the sensor noise generator's (sim.sampling.seed)
   SimulationSettings sim;
-  PidParams pid;
-  DobapcParams dobapc;
+  // Every registered controller's parameters, read from its [name] section (registry.hpp), by
+  // name. params<PidParams>("pid") is the typed view; make_controller builds from it.
+  std::map<std::string, std::any, std::less<>> controller_params;
   RigParams rig;  // [rig]: used when plant_model == "rig" (docs/rig.md)
   // Values that load but look wrong (a pressure below 1 bar, a sensor range short of [Pt, Ps]),
   // each "file:line: section.key: ...": the CLI prints them and metrics.json keeps them.
   std::vector<std::string> warnings;
+
+  // The parameters of controller `name` as its registry entry's type P (std::bad_any_cast for
+  // another type; std::out_of_range for a name without a section).
+  template <class P>
+  [[nodiscard]] P& params(std::string_view name) {
+    const auto it = controller_params.find(name);
+    if (it == controller_params.end()) throw std::out_of_range(std::string(name));
+    return std::any_cast<P&>(it->second);
+  }
+  template <class P>
+  [[nodiscard]] const P& params(std::string_view name) const {
+    const auto it = controller_params.find(name);
+    if (it == controller_params.end()) throw std::out_of_range(std::string(name));
+    return std::any_cast<const P&>(it->second);
+  }
 };
 
 // Reads and validates a scenario. overrides are "section.key=value" (value in TOML syntax,
@@ -70,11 +87,6 @@ struct Scenario {
 // not starting with '.' (so never "." or ".."). The name taken from a file's stem is made valid.
 [[nodiscard]] std::string scenario_name_problem(std::string_view name);
 
-// Registries: the names a scenario or --controller may use.
-[[nodiscard]] std::vector<std::string> controller_names();
-[[nodiscard]] std::vector<std::string> plant_names();
-// Throws ScenarioError for an unknown name.
-[[nodiscard]] std::unique_ptr<Controller> make_controller(const Scenario& scenario, const std::string& name);
-[[nodiscard]] std::unique_ptr<Plant> make_plant(const Scenario& scenario);
+// controller_names(), plant_names(), make_controller() and make_plant(): cats/registry.hpp.
 
 }  // namespace cats
