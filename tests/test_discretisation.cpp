@@ -278,7 +278,7 @@ TEST(PaperPlcScenario, LoadsWithItsStatedSensorSet) {
   EXPECT_EQ(sc.sim.sampling.dac_bits, 16);
   EXPECT_EQ(sc.sim.sampling.sensors.displacement_resolution_m, 1e-6);
   EXPECT_EQ(sc.sim.sampling.sensors.pressure_adc_bits, 16);
-  EXPECT_EQ(sc.dobapc.discretisation, DobapcDiscretisation::zoh);
+  EXPECT_EQ(sc.params<DobapcParams>("dobapc").discretisation, DobapcDiscretisation::zoh);
   const RunOutput out = run_scenario(sc, "dobapc");
   ASSERT_TRUE(out.result.complete) << out.result.error;
   EXPECT_LT(metric(out.metrics, "max_abs_error_after_0p3s_m"), 5e-5) << "seed " << sc.seed;

@@ -22,7 +22,7 @@ Scenario constant_load_scenario(double force_n, double damping_n_m_s) {
   Scenario sc = load_scenario(kPaper);
   sc.load_force_n = Signal::constant(force_n);
   sc.reduced.damping_n_m_s = damping_n_m_s;
-  sc.dobapc.model = sc.reduced;  // exact model
+  sc.params<DobapcParams>("dobapc").model = sc.reduced;  // exact model
   sc.sim.duration_s = 2.0;
   sc.sim.output_period_s = 1e-4;
   sc.sim.integrator.rel_tol = 1e-11;
@@ -84,20 +84,20 @@ TEST(Dobapc, LyapunovFunctionNeverIncreasesUnderThePapersAssumptions) {
   for (const auto& [force, damping] : {std::pair{2e4, 0.0}, {2e4, 1e5}}) {
     const Scenario sc = constant_load_scenario(force, damping);
     const ReducedPlant plant(sc.reduced, sc.initial, sc.load_force_n, sc.load_lever_arm_m);
-    const Dobapc inner(sc.dobapc);
+    const Dobapc inner(sc.params<DobapcParams>("dobapc"));
     const OracleDobapc oracle(inner, plant);
     const SimulationResult r = simulate(plant, oracle, sc.reference_m, sc.sim);
     ASSERT_TRUE(r.complete) << r.error;
     ASSERT_LT(metric(compute_metrics(r.trajectory, kBaseColumns, sc.sim), "max_abs_u_v"), sc.sim.command_limit_v)
         << "the proof assumes an unsaturated valve";
-    const std::vector<double> v3 = lyapunov_v3(r.trajectory, sc.dobapc, damping);
+    const std::vector<double> v3 = lyapunov_v3(r.trajectory, sc.params<DobapcParams>("dobapc"), damping);
     for (std::size_t i = 1; i < v3.size(); ++i) {
       // Integration tolerance: a relative 1e-7 and an absolute 1e-9 of V3(0).
       ASSERT_LE(v3[i], v3[i - 1] * (1.0 + 1e-7) + 1e-9 * v3.front())
           << "V3 rose at t = " << r.trajectory.at(i, 0) << " s, F = " << force << " N, B = " << damping;
     }
     // All but ½B̃²/β2 decays: at rest (x2 → 0) nothing excites B̂, so B̃ stays where it was.
-    const double b_part = 0.5 * damping * damping / sc.dobapc.beta2;
+    const double b_part = 0.5 * damping * damping / sc.params<DobapcParams>("dobapc").beta2;
     EXPECT_LT(v3.back() - b_part, 1e-3 * (v3.front() - b_part));
     const std::size_t last = r.trajectory.rows() - 1;
     const double torque = sc.load_lever_arm_m * force;
@@ -114,7 +114,7 @@ TEST(Dobapc, ObserverAccelerationGivesAStableLoopAndTorqueEstimateConverges) {
   EXPECT_NEAR(tr.at(last, tr.column("t_hat_nm")), 5e5, 1e-4 * 5e5);
   EXPECT_LT(std::abs(tr.at(last, tr.column("error_m"))), 1e-9);
   // V3 need not fall monotonically with the estimated acceleration, but it must decay.
-  const std::vector<double> v3 = lyapunov_v3(tr, sc.dobapc, 5e5);
+  const std::vector<double> v3 = lyapunov_v3(tr, sc.params<DobapcParams>("dobapc"), 5e5);
   EXPECT_LT(v3.back(), 1e-6 * *std::max_element(v3.begin(), v3.end()));
 }
 
@@ -146,20 +146,20 @@ TEST(Dobapc, AccelerationFromTheObserverIsStableWhileDroppingItIsNot) {
     }
     EXPECT_TRUE(has_lambda && has_alpha) << "t = " << t;
   }
-  sc.dobapc.acceleration = AccelerationSource::none;  // ẋ2 ≈ 0 in ẏ3
+  sc.params<DobapcParams>("dobapc").acceleration = AccelerationSource::none;  // ẋ2 ≈ 0 in ẏ3
   const Linearization bad = linearize_paper(sc, 4.5);
   EXPECT_TRUE(bad.unstable());
 }
 
 TEST(Dobapc, ProjectionKeepsTorqueEstimateInsideItsBounds) {
   Scenario sc = constant_load_scenario(4e5, 0.0);  // T = 2e6 N·m, beyond the bound below
-  sc.dobapc.t_min_nm = -1e6;
-  sc.dobapc.t_max_nm = 1e6;
+  sc.params<DobapcParams>("dobapc").t_min_nm = -1e6;
+  sc.params<DobapcParams>("dobapc").t_max_nm = 1e6;
   sc.sim.duration_s = 0.5;
   for (ControlMode mode : {ControlMode::continuous, ControlMode::sampled}) {
     sc.sim.mode = mode;
     sc.sim.sample_period_s = 1e-4;
-    sc.dobapc.sample_period_s = mode == ControlMode::sampled ? 1e-4 : 0.0;
+    sc.params<DobapcParams>("dobapc").sample_period_s = mode == ControlMode::sampled ? 1e-4 : 0.0;
     const RunOutput run = run_scenario(sc, "dobapc");
     const std::vector<double> t_hat = run.result.trajectory.column_values("t_hat_nm");
     const double top = *std::max_element(t_hat.begin(), t_hat.end());
@@ -315,7 +315,7 @@ TEST(Dobapc, SampledAtAShortPeriodStaysCloseToContinuous) {
   const RunOutput cont = run_scenario(sc, "dobapc");
   sc.sim.mode = ControlMode::sampled;
   sc.sim.sample_period_s = 1e-5;
-  sc.dobapc.sample_period_s = 1e-5;
+  sc.params<DobapcParams>("dobapc").sample_period_s = 1e-5;
   const RunOutput samp = run_scenario(sc, "dobapc");
   ASSERT_TRUE(samp.result.complete) << samp.result.error;
   const auto xc = cont.result.trajectory.column_values("x_m");

@@ -7,6 +7,8 @@
 #include <variant>
 #include <vector>
 
+#include "cats/control/dobapc.hpp"
+#include "cats/control/pid.hpp"
 #include "cats/scenario/scenario.hpp"
 #include "support.hpp"
 
@@ -43,7 +45,7 @@ void expect_table1(const ReducedParams& p) {
 
 void expect_paper(const Scenario& sc) {
   expect_table1(sc.reduced);
-  expect_table1(sc.dobapc.model);  // the controller's nominal model is the plant's
+  expect_table1(sc.params<DobapcParams>("dobapc").model);  // the controller's nominal model is the plant's
   EXPECT_EQ(sc.plant_model, "reduced");
   EXPECT_EQ(sc.initial.x_m, 0.0);
   EXPECT_EQ(sc.initial.v_mps, 0.0);
@@ -56,12 +58,12 @@ void expect_paper(const Scenario& sc) {
   EXPECT_EQ(sc.sim.duration_s, 10.0);
   EXPECT_EQ(sc.sim.command_limit_v, 10.0);  // section 4: [-10, 10] V
   // eq. (29)
-  EXPECT_EQ(sc.pid.kp_v_per_m, 2000.0);
-  EXPECT_EQ(sc.pid.ki_v_per_m_s, 500.0);
-  EXPECT_EQ(sc.pid.kd_v_s_per_m, 100.0);
-  EXPECT_FALSE(sc.pid.anti_windup);
+  EXPECT_EQ(sc.params<PidParams>("pid").kp_v_per_m, 2000.0);
+  EXPECT_EQ(sc.params<PidParams>("pid").ki_v_per_m_s, 500.0);
+  EXPECT_EQ(sc.params<PidParams>("pid").kd_v_s_per_m, 100.0);
+  EXPECT_FALSE(sc.params<PidParams>("pid").anti_windup);
   // Table 2
-  const DobapcParams& d = sc.dobapc;
+  const DobapcParams& d = sc.params<DobapcParams>("dobapc");
   EXPECT_EQ(d.beta1, 1.25e12);
   EXPECT_EQ(d.beta2, 1.25e12);
   EXPECT_EQ(d.beta3, 1e-3);
@@ -98,20 +100,20 @@ TEST(ScenarioOverrides, SetSyntaxReplacesAndAddsKeys) {
        "integrator.method=\"rk4\"", "pid.anti_windup=true", "load.type=constant", "load.value_n=2.5e5",
        "dobapc.model.damping_n_m_s=1e3", "scenario.duration_s=2"});
   EXPECT_EQ(sc.reduced.bulk_modulus_pa, 8e8);
-  EXPECT_EQ(sc.dobapc.model.bulk_modulus_pa, 8e8);  // the nominal model follows the plant...
-  EXPECT_EQ(sc.dobapc.model.damping_n_m_s, 1e3);    // ...unless [dobapc.model] says otherwise
+  EXPECT_EQ(sc.params<DobapcParams>("dobapc").model.bulk_modulus_pa, 8e8);  // the nominal model follows the plant...
+  EXPECT_EQ(sc.params<DobapcParams>("dobapc").model.damping_n_m_s, 1e3);    // ...unless [dobapc.model] says otherwise
   EXPECT_EQ(sc.reduced.damping_n_m_s, 0.0);
   EXPECT_EQ(sc.sim.mode, ControlMode::sampled);
   EXPECT_EQ(sc.sim.sample_period_s, 5e-4);
   EXPECT_EQ(sc.sim.integrator.method, IntegratorMethod::rk4);
-  EXPECT_TRUE(sc.pid.anti_windup);
+  EXPECT_TRUE(sc.params<PidParams>("pid").anti_windup);
   EXPECT_EQ(sc.load_force_n.eval(0.3).value, 2.5e5);
   EXPECT_EQ(sc.sim.duration_s, 2.0);
 }
 
 TEST(ScenarioOverrides, LaterOverrideWins) {
   const Scenario sc = load_scenario(test::paper_scenario(), {"pid.kp_v_per_m=1", "pid.kp_v_per_m=3"});
-  EXPECT_EQ(sc.pid.kp_v_per_m, 3.0);
+  EXPECT_EQ(sc.params<PidParams>("pid").kp_v_per_m, 3.0);
 }
 
 TEST(ScenarioOverrides, RejectedOverrideNamesSetAndKey) {

@@ -74,7 +74,9 @@ const NameTable<DobapcDiscretisation>& dobapc_discretisation_names() {
 
 std::vector<ParamProblem> DobapcParams::validate() const {
   std::vector<ParamProblem> out;
-  for (auto [key, v] : {std::pair{"beta1", beta1}, {"beta2", beta2}, {"beta3", beta3}, {"beta4", beta4}}) kAdaptation.check(key, v, out);
+  // β1 = β2 = 0 turns adaptation off, which tests of the observer use; a scenario file needs > 0.
+  for (auto [key, v] : {std::pair{"beta1", beta1}, {"beta2", beta2}}) Range::non_negative(kAdaptation.hi).check(key, v, out);
+  for (auto [key, v] : {std::pair{"beta3", beta3}, {"beta4", beta4}}) kAdaptation.check(key, v, out);
   for (auto [key, v] : {std::pair{"eta1", eta1}, {"eta2", eta2}, {"alpha", alpha}, {"lambda", lambda}}) kRate.check(key, v, out);
   kTorque.check("t_hat0_nm", t_hat0_nm, out);
   kDamping.check("b_hat0_n_m_s", b_hat0_n_m_s, out);

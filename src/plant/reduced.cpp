@@ -3,6 +3,7 @@
 #include <fmt/format.h>
 
 #include <cmath>
+#include <utility>
 
 namespace cats {
 
@@ -23,20 +24,21 @@ ReducedPlant::ReducedPlant(ReducedParams params, ReducedInitialState initial, Si
 }
 
 std::vector<ParamProblem> ReducedParams::validate() const {
-  // The ranges of the scenario loader's [plant] (docs/scenario.md gives the reason for each bound).
-  constexpr double bar = 1e5, max_pressure = 1e9;
+  // What eq. (1)-(8) need: finite values, positive where they divide or scale, none negative.
+  // (A scenario file's [plant] has narrower, plausible ranges: docs/scenario.md.)
+  constexpr double inf = 1.7976931348623157e308;
   std::vector<ParamProblem> out;
-  Range::positive(1e20).check("inertia_kg_m2", inertia_kg_m2, out);
-  Range::positive(100.0).check("piston_area_m2", piston_area_m2, out);
-  Range::positive(1e3).check("initial_volume_m3", initial_volume_m3, out);
-  Range::positive(100.0).check("lever_arm_m", lever_arm_m, out);
-  Range::closed(bar, max_pressure).check("supply_pressure_pa", supply_pressure_pa, out);
-  Range::non_negative(max_pressure).check("tank_pressure_pa", tank_pressure_pa, out);
-  Range::non_negative(max_pressure).check("passive_pressure_pa", passive_pressure_pa, out);
-  Range::positive(1e-3).check("valve_gain_m3_per_s_v_sqrt_pa", valve_gain_m3_per_s_v_sqrt_pa, out);
-  Range::closed(1e6, 1e11).check("bulk_modulus_pa", bulk_modulus_pa, out);
-  Range::non_negative(1e-6).check("leakage_m3_per_s_pa", leakage_m3_per_s_pa, out);
-  Range::non_negative(1e12).check("damping_n_m_s", damping_n_m_s, out);
+  for (auto [key, v] : {std::pair{"inertia_kg_m2", inertia_kg_m2}, {"piston_area_m2", piston_area_m2},
+                        {"initial_volume_m3", initial_volume_m3}, {"lever_arm_m", lever_arm_m},
+                        {"supply_pressure_pa", supply_pressure_pa},
+                        {"valve_gain_m3_per_s_v_sqrt_pa", valve_gain_m3_per_s_v_sqrt_pa},
+                        {"bulk_modulus_pa", bulk_modulus_pa}}) {
+    Range::positive(inf).check(key, v, out);
+  }
+  for (auto [key, v] : {std::pair{"tank_pressure_pa", tank_pressure_pa}, {"passive_pressure_pa", passive_pressure_pa},
+                        {"leakage_m3_per_s_pa", leakage_m3_per_s_pa}, {"damping_n_m_s", damping_n_m_s}}) {
+    Range::non_negative(inf).check(key, v, out);
+  }
   if (!(supply_pressure_pa > tank_pressure_pa)) {
     out.push_back({"supply_pressure_pa", fmt::format("supply pressure > tank pressure ({} Pa)", tank_pressure_pa),
                    fmt::format("{} Pa", supply_pressure_pa)});

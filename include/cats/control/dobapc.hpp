@@ -73,7 +73,7 @@ struct DobapcParams {
   ReducedParams model;
 
   // Every problem (key as in [dobapc], the model's as "model.key"): values within [dobapc]'s
-  // ranges, T̂(0) within the projection bounds, t_min < t_max, b_min < b_max. Empty when valid.
+  // ranges (β1, β2 may be 0 here: no adaptation), T̂(0) within the projection bounds, t_min < t_max, b_min < b_max. Empty when valid.
   [[nodiscard]] std::vector<ParamProblem> validate() const;
 };
 

@@ -30,8 +30,9 @@ struct ReducedParams {
   double leakage_m3_per_s_pa = 1e-14;            // Ct
   double damping_n_m_s = 0.0;                    // B, our assumption (paper gives no value)
 
-  // Every problem (key as in [plant], expected, got): each value within the loader's range
-  // (docs/scenario.md), Ps > Pt and P2 within [Pt, Ps]. Empty when valid.
+  // Every problem (key as in [plant], expected, got): finite values, positive where the equations
+  // divide by them, none negative, Ps > Pt and P2 within [Pt, Ps]. Empty when valid. (A scenario
+  // file's [plant] also bounds each value to a plausible range: docs/scenario.md.)
   [[nodiscard]] std::vector<ParamProblem> validate() const;
 };
 
