@@ -12,4 +12,12 @@ RunOutput run_scenario(const Scenario& scenario, const std::string& controller, 
   return out;
 }
 
+std::vector<RunOutput> compare_controllers(const Scenario& scenario, const std::vector<std::string>& controllers,
+                                           const ProgressFn& progress) {
+  for (const std::string& c : controllers) (void)controller_entry_for(c);
+  std::vector<RunOutput> runs;
+  for (const std::string& c : controllers) runs.push_back(run_scenario(scenario, c, progress));
+  return runs;
+}
+
 }  // namespace cats
