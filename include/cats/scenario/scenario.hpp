@@ -55,18 +55,18 @@ struct Scenario {
   // each "file:line: section.key: ...": the CLI prints them and metrics.json keeps them.
   std::vector<std::string> warnings;
 
-  // The parameters of controller `name` as its registry entry's type P (std::bad_any_cast for
+  // The parameters of controller `controller_name` as its registry entry's type P (std::bad_any_cast for
   // another type; std::out_of_range for a name without a section).
   template <class P>
-  [[nodiscard]] P& params(std::string_view name) {
-    const auto it = controller_params.find(name);
-    if (it == controller_params.end()) throw std::out_of_range(std::string(name));
+  [[nodiscard]] P& params(std::string_view controller_name) {
+    const auto it = controller_params.find(controller_name);
+    if (it == controller_params.end()) throw std::out_of_range(std::string(controller_name));
     return std::any_cast<P&>(it->second);
   }
   template <class P>
-  [[nodiscard]] const P& params(std::string_view name) const {
-    const auto it = controller_params.find(name);
-    if (it == controller_params.end()) throw std::out_of_range(std::string(name));
+  [[nodiscard]] const P& params(std::string_view controller_name) const {
+    const auto it = controller_params.find(controller_name);
+    if (it == controller_params.end()) throw std::out_of_range(std::string(controller_name));
     return std::any_cast<const P&>(it->second);
   }
 };
