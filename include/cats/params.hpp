@@ -75,6 +75,8 @@ template <class E>
 // Documentation of one key for `cats list`: a one-line description, and its unit where the
 // key's name has no SI suffix (beta1) or the suffix needs saying (V/m).
 struct KeyDoc {
+  constexpr KeyDoc() = default;
+  constexpr KeyDoc(std::string_view text_, std::string_view unit_ = {}) : text(text_), unit(unit_) {}  // NOLINT: {"…"}
   std::string_view text;
   std::string_view unit;
 };
