@@ -1,6 +1,9 @@
 #include "cats/plant/reduced.hpp"
 
+#include <fmt/format.h>
+
 #include <cmath>
+#include <utility>
 
 namespace cats {
 
@@ -16,7 +19,37 @@ double valve_flow_m3_per_s(const ReducedParams& p, double u_v, double p1_pa) noe
 
 ReducedPlant::ReducedPlant(ReducedParams params, ReducedInitialState initial, Signal load_force_n,
                            double load_lever_arm_m)
-    : p_(params), x0_(initial), load_force_n_(std::move(load_force_n)), load_lever_arm_m_(load_lever_arm_m) {}
+    : p_(params), x0_(initial), load_force_n_(std::move(load_force_n)), load_lever_arm_m_(load_lever_arm_m) {
+  throw_if_invalid("reduced plant", p_.validate());
+}
+
+std::vector<ParamProblem> ReducedParams::validate() const {
+  // What eq. (1)-(8) need: finite values, positive where they divide or scale, none negative.
+  // (A scenario file's [plant] has narrower, plausible ranges: docs/scenario.md.)
+  constexpr double inf = 1.7976931348623157e308;
+  std::vector<ParamProblem> out;
+  for (auto [key, v] : {std::pair{"inertia_kg_m2", inertia_kg_m2}, {"piston_area_m2", piston_area_m2},
+                        {"initial_volume_m3", initial_volume_m3}, {"lever_arm_m", lever_arm_m},
+                        {"supply_pressure_pa", supply_pressure_pa},
+                        {"valve_gain_m3_per_s_v_sqrt_pa", valve_gain_m3_per_s_v_sqrt_pa},
+                        {"bulk_modulus_pa", bulk_modulus_pa}}) {
+    Range::positive(inf).check(key, v, out);
+  }
+  for (auto [key, v] : {std::pair{"tank_pressure_pa", tank_pressure_pa}, {"passive_pressure_pa", passive_pressure_pa},
+                        {"leakage_m3_per_s_pa", leakage_m3_per_s_pa}, {"damping_n_m_s", damping_n_m_s}}) {
+    Range::non_negative(inf).check(key, v, out);
+  }
+  if (!(supply_pressure_pa > tank_pressure_pa)) {
+    out.push_back({"supply_pressure_pa", fmt::format("supply pressure > tank pressure ({} Pa)", tank_pressure_pa),
+                   fmt::format("{} Pa", supply_pressure_pa)});
+  }
+  if (passive_pressure_pa < tank_pressure_pa || passive_pressure_pa > supply_pressure_pa) {
+    out.push_back({"passive_pressure_pa",
+                   fmt::format("a pressure within [Pt, Ps] = [{}, {}] Pa", tank_pressure_pa, supply_pressure_pa),
+                   fmt::format("{} Pa", passive_pressure_pa)});
+  }
+  return out;
+}
 
 void ReducedPlant::initial_state(std::span<double> x) const noexcept {
   x[0] = x0_.x_m;

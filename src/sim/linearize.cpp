@@ -1,5 +1,8 @@
 #include "cats/sim/linearize.hpp"
 
+#include "cats/control/dobapc.hpp"
+#include "cats/control/pid.hpp"
+
 #include <algorithm>
 #include <cmath>
 #include <limits>
