@@ -2,11 +2,15 @@
 // Shared helpers of the test programs: temporary folders, files and the paper scenario.
 #include <gtest/gtest.h>
 
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <array>
 #include <atomic>
+#include <cstdio>
 #include <filesystem>
 #include <fstream>
 #include <string>
-#include <unistd.h>
 
 namespace cats::test {
 
@@ -54,6 +58,25 @@ class TempDir {
 inline std::string read_text(const std::filesystem::path& file) {
   std::ifstream in(file, std::ios::binary);
   return {std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>()};
+}
+
+// The exit status and the combined stdout and stderr of a shell command line the test wrote
+// itself (never user input): "<command_line> 2>&1".
+struct ShellOutcome {
+  int status = -1;  // -1: killed by a signal
+  std::string out;
+};
+
+inline ShellOutcome run_shell(const std::string& command_line) {
+  const std::string cmd = command_line + " 2>&1";
+  FILE* pipe = ::popen(cmd.c_str(), "r");
+  ShellOutcome o;
+  if (pipe == nullptr) return o;
+  std::array<char, 4096> buf{};
+  while (const std::size_t n = std::fread(buf.data(), 1, buf.size(), pipe)) o.out.append(buf.data(), n);
+  const int raw = ::pclose(pipe);
+  o.status = WIFEXITED(raw) ? WEXITSTATUS(raw) : -1;
+  return o;
 }
 
 }  // namespace cats::test

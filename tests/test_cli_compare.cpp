@@ -7,26 +7,17 @@
 
 #include <gtest/gtest.h>
 
+#include "support.hpp"
+
 namespace {
 
 namespace fs = std::filesystem;
 const std::string kCli = CATS_CLI;
 const std::string kPaper = std::string(CATS_SOURCE_DIR) + "/scenarios/paper.toml";
 
-struct Outcome {
-  int status;
-  std::string out;
-};
+using Outcome = cats::test::ShellOutcome;
 
-Outcome run(const std::string& args) {
-  const std::string cmd = kCli + " " + args + " 2>&1";
-  FILE* pipe = popen(cmd.c_str(), "r");
-  std::string out;
-  std::array<char, 4096> buf{};
-  while (std::size_t n = fread(buf.data(), 1, buf.size(), pipe)) out.append(buf.data(), n);
-  const int raw = pclose(pipe);
-  return {WIFEXITED(raw) ? WEXITSTATUS(raw) : -1, out};
-}
+Outcome run(const std::string& args) { return cats::test::run_shell(kCli + " " + args); }
 
 fs::path fresh_dir(const std::string& name) {
   const fs::path dir = fs::temp_directory_path() / ("cats_test_" + name + "_" + std::to_string(getpid()));

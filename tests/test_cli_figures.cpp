@@ -18,20 +18,11 @@ namespace {
 
 namespace fs = std::filesystem;
 
-struct Outcome {
-  int status = -1;
-  std::string out;
-};
+using Outcome = test::ShellOutcome;
 
 // Runs cats with `bin` first on PATH (stdout and stderr together).
 Outcome cats_with_path(const fs::path& bin, const std::string& args) {
-  const std::string cmd = "PATH='" + bin.string() + "':/usr/bin:/bin " + CATS_CLI + " " + args + " 2>&1";
-  FILE* pipe = popen(cmd.c_str(), "r");
-  std::string out;
-  std::array<char, 4096> buf{};
-  while (std::size_t n = fread(buf.data(), 1, buf.size(), pipe)) out.append(buf.data(), n);
-  const int raw = pclose(pipe);
-  return {WIFEXITED(raw) ? WEXITSTATUS(raw) : -1, out};
+  return test::run_shell("PATH='" + bin.string() + "':/usr/bin:/bin " + CATS_CLI + " " + args);
 }
 
 // bin/gnuplot: a script that records that it ran, then does `body`.

@@ -255,14 +255,9 @@ TEST(CatsList, EveryListedKeyAtItsDefaultLoads) {
 }
 
 int run_cli(const std::string& args, std::string* out = nullptr) {
-  const std::string cmd = std::string(CATS_CLI) + " " + args + " 2>&1";
-  FILE* pipe = popen(cmd.c_str(), "r");
-  std::string text;
-  std::array<char, 4096> buf{};
-  while (std::size_t n = fread(buf.data(), 1, buf.size(), pipe)) text.append(buf.data(), n);
-  const int raw = pclose(pipe);
-  if (out) *out = text;
-  return WIFEXITED(raw) ? WEXITSTATUS(raw) : -1;
+  test::ShellOutcome o = test::run_shell(std::string(CATS_CLI) + " " + args);
+  if (out) *out = std::move(o.out);
+  return o.status;
 }
 
 TEST(CatsList, ListsEveryControllerPlantIntegratorAndType) {

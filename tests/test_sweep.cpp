@@ -18,6 +18,7 @@
 
 #include "cats/scenario/scenario.hpp"
 #include "cats/sweep.hpp"
+#include "support.hpp"
 
 namespace cats {
 namespace {
@@ -44,14 +45,9 @@ struct Outcome {
 
 Outcome cli_output(const std::string& args) {
   const auto start = std::chrono::steady_clock::now();
-  const std::string cmd = std::string(CATS_CLI) + " " + args + " 2>&1";
-  FILE* pipe = popen(cmd.c_str(), "r");
-  std::string out;
-  std::array<char, 4096> buf{};
-  while (std::size_t n = fread(buf.data(), 1, buf.size(), pipe)) out.append(buf.data(), n);
-  const int raw = pclose(pipe);
+  test::ShellOutcome o = test::run_shell(std::string(CATS_CLI) + " " + args);
   const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
-  return {WIFEXITED(raw) ? WEXITSTATUS(raw) : -1, out, seconds};
+  return {o.status, std::move(o.out), seconds};
 }
 
 std::string values(std::size_t n, double first) {
