@@ -60,6 +60,20 @@ inline std::string read_text(const std::filesystem::path& file) {
   return {std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>()};
 }
 
+// s in single quotes for the shell ('\'' for each quote in s).
+inline std::string shell_quote(const std::string& s) {
+  std::string q = "'";
+  for (char c : s) {
+    if (c == '\'') {
+      q.append("'\\''");
+    } else {
+      q.push_back(c);
+    }
+  }
+  q.push_back('\'');
+  return q;
+}
+
 // The exit status and the combined stdout and stderr of a shell command line the test wrote
 // itself (never user input): "<command_line> 2>&1".
 struct ShellOutcome {

@@ -27,30 +27,17 @@ struct CliResult {
   std::string err;
 };
 
-// s in single quotes for the shell.
-std::string quote(const std::string& s) {
-  std::string q = "'";
-  for (char c : s) {
-    if (c == '\'') {
-      q.append("'\\''");
-    } else {
-      q.push_back(c);
-    }
-  }
-  q.push_back('\'');
-  return q;
-}
 
 // Runs `cats args...` with stdout and stderr captured in files of dir.
 CliResult run_cli(const std::vector<std::string>& args, const test::TempDir& dir) {
-  std::string cmd = quote(CATS_CLI);
+  std::string cmd = test::shell_quote(CATS_CLI);
   for (const auto& a : args) {
     cmd.push_back(' ');
-    cmd.append(quote(a));
+    cmd.append(test::shell_quote(a));
   }
   const auto out = dir / "stdout.txt";
   const auto err = dir / "stderr.txt";
-  cmd.append(" >").append(quote(out.string())).append(" 2>").append(quote(err.string())).append(" </dev/null");
+  cmd.append(" >").append(test::shell_quote(out.string())).append(" 2>").append(test::shell_quote(err.string())).append(" </dev/null");
   const int raw = std::system(cmd.c_str());
   CliResult r;
   r.status = WIFEXITED(raw) ? WEXITSTATUS(raw) : -1;

@@ -304,24 +304,12 @@ TEST(SpecRuns, PlcEulerIdealSamplingNearNyquistFailsOnSaturationAndChatter) {
 
 // ---- the command line ----
 
-std::string quote(const std::string& s) {
-  std::string q = "'";
-  for (char c : s) {
-    if (c == '\'') {
-      q.append("'\\''");
-    } else {
-      q.push_back(c);
-    }
-  }
-  q.push_back('\'');
-  return q;
-}
 
 // `cats args…`, stdout in dir/out.txt; returns the exit status.
 int cats_cli(const std::vector<std::string>& args, const test::TempDir& dir) {
-  std::string cmd = quote(CATS_CLI);
-  for (const auto& a : args) cmd.append(" ").append(quote(a));
-  cmd.append(" >").append(quote((dir / "out.txt").string())).append(" 2>").append(quote((dir / "err.txt").string()));
+  std::string cmd = test::shell_quote(CATS_CLI);
+  for (const auto& a : args) cmd.append(" ").append(test::shell_quote(a));
+  cmd.append(" >").append(test::shell_quote((dir / "out.txt").string())).append(" 2>").append(test::shell_quote((dir / "err.txt").string()));
   cmd.append(" </dev/null");
   const int raw = std::system(cmd.c_str());
   return WIFEXITED(raw) ? WEXITSTATUS(raw) : -1;
