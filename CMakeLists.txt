@@ -73,7 +73,8 @@ cats_warnings(cats)
 if(CATS_BUILD_FUZZ)
   # Coverage feedback for libFuzzer from the loader only (with toml++ compiled in), not from the
   # simulation's hot loops, which the tests in this build run too.
-  file(GLOB CATS_LOADER_SOURCES CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/src/scenario/*.cpp)
+  file(GLOB_RECURSE CATS_LOADER_SOURCES CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/src/scenario/*.cpp
+       ${PROJECT_SOURCE_DIR}/src/plant/*_section.cpp)
   set_source_files_properties(${CATS_LOADER_SOURCES} ${PROJECT_SOURCE_DIR}/src/signal.cpp
                               PROPERTIES COMPILE_OPTIONS -fsanitize=fuzzer-no-link)
 endif()

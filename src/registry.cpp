@@ -7,8 +7,6 @@
 #include <fmt/ranges.h>
 
 #include "cats/names.hpp"
-#include "cats/plant/reduced.hpp"
-#include "cats/plant/rig.hpp"
 #include "cats/scenario/scenario.hpp"
 
 namespace cats {
@@ -16,6 +14,8 @@ namespace cats {
 namespace detail {
 // src/control/builtin.cpp: the controllers cats ships, one line each.
 std::vector<ControllerEntry> builtin_controllers();
+// src/plant/builtin.cpp: the plants cats ships.
+std::vector<PlantEntry> builtin_plants();
 }  // namespace detail
 
 namespace {
@@ -97,6 +97,10 @@ std::vector<std::string> controller_names() {
   return out;
 }
 
+std::string default_controller_name() { return controllers().front()->name; }
+
+std::string default_plant_name() { return plant_entries().front().name; }
+
 std::vector<std::string> default_compare_controllers() {
   std::vector<std::string> out;
   for (const auto& e : controllers()) {
@@ -106,16 +110,7 @@ std::vector<std::string> default_compare_controllers() {
 }
 
 const std::vector<PlantEntry>& plant_entries() {
-  static const std::vector<PlantEntry> entries = {
-      {"reduced", "the paper's reduced model, eq. (1)-(8): one lumped cylinder pair, [plant] parameters", "",
-       [](const Scenario& sc) -> std::unique_ptr<Plant> {
-         return std::make_unique<ReducedPlant>(sc.reduced, sc.initial, sc.load_force_n, sc.load_lever_arm_m);
-       }},
-      {"rig", "the test rig: 4 cylinders, lines, valve dynamics and sensors, [rig] parameters (docs/rig.md)", "rig",
-       [](const Scenario& sc) -> std::unique_ptr<Plant> {
-         return std::make_unique<RigPlant>(sc.reduced, sc.rig, sc.initial, sc.load_force_n, sc.load_lever_arm_m);
-       }},
-  };
+  static const std::vector<PlantEntry> entries = detail::builtin_plants();
   return entries;
 }
 

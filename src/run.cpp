@@ -5,6 +5,8 @@ namespace cats {
 RunOutput run_scenario(const Scenario& scenario, const std::string& controller, const ProgressFn& progress) {
   const auto plant = make_plant(scenario);
   const auto ctrl = make_controller(scenario, controller);
+  // A registered factory may build without the loop: its problems in this one are still errors.
+  throw_if_invalid(ctrl->name(), ctrl->validate(validation_context(scenario.sim)));
   RunOutput out;
   out.controller = controller;
   out.result = simulate(*plant, *ctrl, scenario.reference_m, scenario.sim, progress);

@@ -225,13 +225,13 @@ TEST(Adrc, EulerObserverIsRejectedWhereItsPolesLeaveTheUnitCircle) {
   AdrcParams p;
   p.discretisation = AdrcDiscretisation::euler;
   p.omega_o_rad_per_s = 400.0;
-  EXPECT_TRUE(p.validate_sampled(4.9e-3).empty());
-  const auto bad = p.validate_sampled(5e-3);  // ω_o·Ts = 2: poles 1 − ω_o·Ts = −1
+  EXPECT_TRUE(p.validate(ValidationContext::sampled_every(4.9e-3)).empty());
+  const auto bad = p.validate(ValidationContext::sampled_every(5e-3));  // ω_o·Ts = 2: poles 1 − ω_o·Ts = −1
   ASSERT_EQ(bad.size(), 1u);
   EXPECT_EQ(bad[0].key, "omega_o_rad_per_s");
   p.discretisation = AdrcDiscretisation::zoh;  // e^{−ω_o Ts}: inside for every Ts
-  EXPECT_TRUE(p.validate_sampled(5e-3).empty());
-  EXPECT_EQ(p.validate_sampled(0.0).size(), 1u);
+  EXPECT_TRUE(p.validate(ValidationContext::sampled_every(5e-3)).empty());
+  EXPECT_EQ(p.validate(ValidationContext::sampled_every(0.0)).size(), 1u);
 }
 
 TEST(Adrc, DefaultInputGainIsTheFeedingEdgeGainAtTheMeanPaperLoad) {

@@ -18,6 +18,16 @@ struct ParamProblem {
   std::string got;
 };
 
+// The loop that parameters are checked for: some checks depend on the mode (PID's τ = 0, a pure
+// difference, needs a sample period to divide by; ADRC's Euler ESO is stable only for ω_o·Ts < 2).
+struct ValidationContext {
+  bool sampled = false;
+  double sample_period_s = 0.0;  // sampled only
+
+  [[nodiscard]] static constexpr ValidationContext continuous() { return {}; }
+  [[nodiscard]] static constexpr ValidationContext sampled_every(double period_s) { return {true, period_s}; }
+};
+
 // "who: invalid parameters: key expected …, got …; …" (the text of std::invalid_argument).
 [[nodiscard]] std::string describe_problems(std::string_view who, const std::vector<ParamProblem>& problems);
 // Throws std::invalid_argument listing every problem, if there is any (constructors call it).
@@ -92,6 +102,8 @@ class SectionReader {
   [[nodiscard]] virtual bool has(std::string_view key) const = 0;
   virtual double number(std::string_view key, double def, Range range, KeyDoc doc = {}) = 0;
   virtual std::optional<double> optional_number(std::string_view key, Range range, KeyDoc doc = {}) = 0;
+  // A non-empty array of numbers, each in range; nullopt when absent (listed as "unset").
+  virtual std::optional<std::vector<double>> optional_numbers(std::string_view key, Range range, KeyDoc doc = {}) = 0;
   // An integer in [lo, hi].
   virtual long long integer(std::string_view key, long long def, long long lo, long long hi, KeyDoc doc = {}) = 0;
   virtual bool boolean(std::string_view key, bool def, KeyDoc doc = {}) = 0;

@@ -73,14 +73,29 @@ void register_controller(ControllerEntry entry);
 // Sections of the scenario format that are not a controller's ([plant], [control], [rig], …).
 [[nodiscard]] const std::vector<std::string>& reserved_section_names();
 
+// The controller a scenario runs when [control] controller is not given: the first registered
+// (the built-ins come first, "pid").
+[[nodiscard]] std::string default_controller_name();
+
 struct PlantEntry {
   std::string name;     // [plant] model
   std::string summary;
-  std::string section;  // its own section besides [plant] ("" for none)
+  // The section its parser reads: "plant" for the reduced model, whose Table 1 parameters every
+  // plant and controller starts from (its parser runs before [initial] and the controllers'),
+  // or a section of its own ("rig"), read after the controllers'. Every entry's section is read
+  // whichever model runs, so that a typo in one is found on every run.
+  std::string section;
+  // Reads the section over its defaults into the scenario (its own field: reduced, rig) and
+  // validates it; plausibility warnings go to scenario.warnings. The scenario holds every
+  // section read before it ([plant] and [load] for the rig).
+  std::function<void(SectionReader& sec, Scenario& scenario)> parse;
+  // Builds the plant. Throws std::invalid_argument for parameters that fail validation.
   std::function<std::unique_ptr<Plant>(const Scenario& scenario)> make;
 };
 [[nodiscard]] const std::vector<PlantEntry>& plant_entries();
 [[nodiscard]] std::vector<std::string> plant_names();
+// [plant] model when not given: the first entry ("reduced").
+[[nodiscard]] std::string default_plant_name();
 
 // Builds the scenario's plant / the named controller. Throw ScenarioError for an unknown name,
 // std::invalid_argument for parameters that fail validate().

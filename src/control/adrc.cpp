@@ -22,10 +22,7 @@ AdrcParams parse_adrc(SectionReader& sec, const ControllerContext& context) {
                                         {"ω_m, hydraulic spring in the ESO's model (0: Gao's LADRC)"});
   p.discretisation = sec.enumeration("discretisation", p.discretisation, adrc_discretisation_names(), {"sampled mode's ESO"});
   p.initial_position_m = sc.initial.x_m;
-  const bool sampled = sc.sim.mode == ControlMode::sampled;
-  if (const auto problems = sampled ? p.validate_sampled(sc.sim.sample_period_s) : p.validate(); !problems.empty()) {
-    sec.fail(problems);
-  }
+  if (const auto problems = p.validate(validation_context(sc.sim)); !problems.empty()) sec.fail(problems);
   return p;
 }
 
@@ -51,7 +48,7 @@ const NameTable<AdrcDiscretisation>& adrc_discretisation_names() {
 ControllerEntry adrc_registry_entry() {
   return controller_entry<AdrcParams>(
       "adrc", "linear active disturbance rejection control: ESO + PD on the estimates (Gao 2003, docs/adrc.md)",
-      parse_adrc, [](const AdrcParams& p, const Scenario&) { return std::make_unique<Adrc>(p); });
+      parse_adrc, [](const AdrcParams& p, const Scenario& sc) { return std::make_unique<Adrc>(p, validation_context(sc.sim)); });
 }
 
 std::vector<ParamProblem> AdrcParams::validate() const {
@@ -77,8 +74,10 @@ std::vector<ParamProblem> AdrcParams::validate() const {
   return out;
 }
 
-std::vector<ParamProblem> AdrcParams::validate_sampled(double sample_period_s) const {
+std::vector<ParamProblem> AdrcParams::validate(const ValidationContext& loop) const {
   std::vector<ParamProblem> out = validate();
+  if (!loop.sampled) return out;
+  const double sample_period_s = loop.sample_period_s;
   if (!positive_finite(sample_period_s)) {
     out.push_back({"sample_period_s", "a finite number > 0", number(sample_period_s)});
   } else if (discretisation == AdrcDiscretisation::euler && std::isfinite(omega_o_rad_per_s) &&
@@ -91,6 +90,8 @@ std::vector<ParamProblem> AdrcParams::validate_sampled(double sample_period_s) c
   }
   return out;
 }
+
+Adrc::Adrc(AdrcParams params, const ValidationContext& loop) : Adrc(params) { throw_if_invalid("adrc", p_.validate(loop)); }
 
 Adrc::Adrc(AdrcParams params) : p_(params) {
   throw_if_invalid("adrc", p_.validate());

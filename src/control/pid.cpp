@@ -19,7 +19,6 @@ constexpr const char* kTauContinuous = "> 0 in continuous mode (0 is a pure diff
 
 PidParams parse_pid(SectionReader& pid, const ControllerContext& context) {
   const Scenario& sc = context.scenario;
-  const bool sampled = sc.sim.mode == ControlMode::sampled;
   PidParams p;
   p.kp_v_per_m = pid.number("kp_v_per_m", p.kp_v_per_m, kKp, {"kp, eq. (29)", "V/m"});
   p.ki_v_per_m_s = pid.number("ki_v_per_m_s", p.ki_v_per_m_s, kKi, {"ki, eq. (29)", "V/(m·s)"});
@@ -31,12 +30,8 @@ PidParams parse_pid(SectionReader& pid, const ControllerContext& context) {
                                         {"the velocity sensor, or s/(τs + 1) of the displacement"});
   p.derivative_filter_time_constant_s = pid.number("derivative_filter_time_constant_s", p.derivative_filter_time_constant_s,
                                                    kTau, {"τ of the differentiator", "s"});
-  if (p.derivative_source == DerivativeSource::filtered_difference && !sampled &&
-      !(p.derivative_filter_time_constant_s > 0.0)) {
-    pid.fail("derivative_filter_time_constant_s", std::string("expected ") + kTauContinuous);
-  }
   p.initial_position_m = sc.initial.x_m;
-  if (const auto problems = p.validate(); !problems.empty()) pid.fail(problems);
+  if (const auto problems = p.validate(validation_context(sc.sim)); !problems.empty()) pid.fail(problems);
   return p;
 }
 
@@ -81,13 +76,27 @@ std::vector<ParamProblem> PidParams::validate() const {
   return out;
 }
 
+std::vector<ParamProblem> PidParams::validate(const ValidationContext& loop) const {
+  std::vector<ParamProblem> out = validate();
+  if (loop.sampled && !(loop.sample_period_s > 0.0 && std::isfinite(loop.sample_period_s))) {
+    out.push_back({"sample_period_s", "a finite number > 0", fmt::format("{}", loop.sample_period_s)});
+  }
+  if (derivative_source == DerivativeSource::filtered_difference && !loop.sampled &&
+      !(derivative_filter_time_constant_s > 0.0)) {
+    out.push_back({"derivative_filter_time_constant_s", kTauContinuous, fmt::format("{}", derivative_filter_time_constant_s)});
+  }
+  return out;
+}
+
 ControllerEntry pid_registry_entry() {
   return controller_entry<PidParams>(
       "pid", "PID on the position error, eq. (29) (docs/sampling.md for its sampled forms)", parse_pid,
-      [](const PidParams& p, const Scenario&) { return std::make_unique<Pid>(p); }, true);
+      [](const PidParams& p, const Scenario& sc) { return std::make_unique<Pid>(p, validation_context(sc.sim)); }, true);
 }
 
 Pid::Pid(PidParams params) : p_(params) { throw_if_invalid("pid", p_.validate()); }
+
+Pid::Pid(PidParams params, const ValidationContext& loop) : p_(params) { throw_if_invalid("pid", p_.validate(loop)); }
 
 bool Pid::filtered() const noexcept { return p_.derivative_source == DerivativeSource::filtered_difference; }
 

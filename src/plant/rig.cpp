@@ -45,6 +45,7 @@ RigPlant::RigPlant(ReducedParams table1, RigParams rig, ReducedInitialState init
                    double load_lever_arm_m)
     : p_(table1), r_(rig), x0_(initial), load_force_n_(std::move(load_force_n)), load_lever_arm_m_(load_lever_arm_m) {
   throw_if_invalid("rig plant ([plant] parameters)", p_.validate());
+  throw_if_invalid("rig plant ([rig] parameters)", r_.validate(p_));
   const RigCylinders& c = r_.cylinders;
   const double pi = std::numbers::pi;
   cap_area_ = c.ideal ? p_.piston_area_m2 : pi / 4.0 * c.bore_m * c.bore_m;

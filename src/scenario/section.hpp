@@ -17,6 +17,7 @@
 #include "cats/params.hpp"
 #include "cats/registry.hpp"
 #include "cats/scenario/scenario.hpp"
+#include "plausible.hpp"
 
 namespace cats::detail {
 
@@ -71,15 +72,14 @@ class Section final : public SectionReader {
   [[nodiscard]] bool present() const { return table_ != nullptr; }
   [[nodiscard]] bool has(std::string_view key) const override { return table_ && table_->get(key); }
 
+  // key may name a key of a sub-table ("cylinders.rod_m"), as a ParamProblem of nested params does.
   [[noreturn]] void fail(std::string_view key, const std::string& message) const override {
-    const toml::node* n = table_ ? table_->get(key) : nullptr;
-    throw ScenarioError(fmt::format("{}: {}.{}: {}", where(n), name_, key, message));
+    throw ScenarioError(note(key, message));
   }
 
   // "file:line: section.key: message", for a warning about a value that loads.
   [[nodiscard]] std::string note(std::string_view key, const std::string& message) const override {
-    const toml::node* n = table_ ? table_->get(key) : nullptr;
-    return fmt::format("{}: {}.{}: {}", where(n), name_, key, message);
+    return fmt::format("{}: {}.{}: {}", where(node_at(key)), name_, key, message);
   }
 
   [[noreturn]] void expected(std::string_view key, const std::string& what) const {
@@ -104,6 +104,15 @@ class Section final : public SectionReader {
       return std::nullopt;
     }
     return read_number(key, range);
+  }
+
+  std::optional<std::vector<double>> optional_numbers(std::string_view key, Range range, KeyDoc doc = {}) override {
+    record(key, "unset", "an array of " + range.text().substr(2) + "s", doc);
+    if (!has(key)) {
+      take(key);
+      return std::nullopt;
+    }
+    return read_numbers(key, range);
   }
 
   // An integer in [lo, hi] (a float with an integral value is accepted, e.g. 1e3).
@@ -153,6 +162,11 @@ class Section final : public SectionReader {
 
   std::vector<double> numbers(std::string_view key, Range range, KeyDoc doc = {}) {
     record(key, "required", "an array of " + range.text().substr(2) + "s", doc);
+    return read_numbers(key, range);
+  }
+
+ private:
+  std::vector<double> read_numbers(std::string_view key, Range range) {
     const toml::node* n = take(key);
     if (!n) fail(key, "missing (an array of numbers is required)");
     const toml::array* arr = n->as_array();
@@ -167,7 +181,13 @@ class Section final : public SectionReader {
     }
     return out;
   }
+  [[nodiscard]] const toml::node* node_at(std::string_view key) const {
+    if (!table_) return nullptr;
+    if (key.find('.') == std::string_view::npos) return table_->get(key);
+    return table_->at_path(key).node();
+  }
 
+ public:
   // [name.key]: a sub-table (absent: an empty one). what says what the key holds, for the error.
   [[nodiscard]] Section table(std::string_view key, const std::string& what) {
     mark(key);
@@ -241,15 +261,5 @@ inline Section section(const toml::table& root, std::string_view name, const std
 // A load or reference signal from its section. unit is the suffix its value keys carry ("n", "m").
 Signal parse_signal(Section& sec, const std::string& unit, const std::string& default_type,
                     const std::filesystem::path& base_dir);
-// Pressure bounds: 1 bar, under which a pressure is probably bar given as Pa (a warning; for Ps an
-// error), and 10 kbar, above any hydraulic component (700 bar is the top of industrial ranges).
-inline constexpr double kOneBar_pa = 1e5;
-inline constexpr double kMaxPressure_pa = 1e9;
-// The warning text for a pressure below 1 bar.
-std::string below_one_bar(double v_pa);
-
-// Table 1 parameters read over defaults p, each within its range, then related (Pt < Ps,
-// P2 in [Pt, Ps]). Plausibility warnings ("file:line: key: ...") are appended to warnings.
-ReducedParams parse_reduced(SectionReader& sec, ReducedParams p, std::vector<std::string>& warnings);
 
 }  // namespace cats::detail

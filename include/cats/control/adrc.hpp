@@ -76,8 +76,8 @@ struct AdrcParams {
 
   // Every problem with these values (empty when valid).
   [[nodiscard]] std::vector<ParamProblem> validate() const;
-  // Problems that only a sampled loop of this period has (euler: ω_o·Ts < 2), plus validate()'s.
-  [[nodiscard]] std::vector<ParamProblem> validate_sampled(double sample_period_s) const;
+  // validate()'s problems and the loop's: sampled with discretisation euler needs ω_o·Ts < 2.
+  [[nodiscard]] std::vector<ParamProblem> validate(const ValidationContext& loop) const;
 };
 
 // The registry entry: "adrc", its [adrc] section (the keys above but initial_position_m, which a
@@ -96,9 +96,12 @@ class Adrc final : public Controller {
 
   // Throws std::invalid_argument listing every problem of params.validate().
   explicit Adrc(AdrcParams params);
+  // The same for params.validate(loop): an ADRC for that loop.
+  Adrc(AdrcParams params, const ValidationContext& loop);
 
   [[nodiscard]] std::string_view name() const noexcept override { return "adrc"; }
   [[nodiscard]] std::size_t state_size() const noexcept override { return 4; }
+  [[nodiscard]] std::vector<ParamProblem> validate(const ValidationContext& loop) const override { return p_.validate(loop); }
   [[nodiscard]] std::span<const std::string_view> state_names() const noexcept override { return kStateNames; }
   void initial_state(std::span<double> xc) const noexcept override;
   void state_scale(std::span<double> scale) const noexcept override;

@@ -13,7 +13,9 @@
 #include <cstddef>
 #include <span>
 #include <string_view>
+#include <vector>
 
+#include "cats/params.hpp"
 #include "cats/plant/plant.hpp"
 
 namespace cats {
@@ -73,6 +75,11 @@ class Controller {
   // being the limited sampled_command(). Default: forward Euler on derivative().
   virtual void advance(std::span<double> xc, const Measurement& y, const Reference& r,
                        double u_applied_v, double period_s) const noexcept;
+
+  // Problems its parameters have in this loop only (PID's τ = 0 needs sampled mode, ADRC's Euler
+  // ESO ω_o·Ts < 2), each {key, expected, got}; empty by default. run_scenario() checks it, and
+  // the registry's factories build with the scenario's loop.
+  [[nodiscard]] virtual std::vector<ParamProblem> validate(const ValidationContext& /*loop*/) const { return {}; }
 
   // Internal signals for logging (e.g. the sliding surface); names carry units.
   [[nodiscard]] virtual std::span<const std::string_view> signal_names() const noexcept { return {}; }

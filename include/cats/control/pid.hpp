@@ -42,9 +42,12 @@ struct PidParams {
   // w(0): the differentiator starts settled at the initial position (scenario [initial] x_m).
   double initial_position_m = 0.0;
 
-  // Every problem (key as in [pid], expected, got): gains within [pid]'s ranges, τ > 0 unless
-  // sampled, enums in range. Empty when valid.
+  // Every problem (key as in [pid], expected, got): gains within [pid]'s ranges, τ >= 0, enums
+  // in range. Empty when valid.
   [[nodiscard]] std::vector<ParamProblem> validate() const;
+  // validate()'s problems and the loop's: τ = 0 (a pure difference) divides by the sample period,
+  // so it needs sampled mode.
+  [[nodiscard]] std::vector<ParamProblem> validate(const ValidationContext& loop) const;
 };
 
 // The registry entry: "pid", its [pid] section and its factory (src/control/builtin.cpp).
@@ -56,10 +59,13 @@ class Pid final : public Controller {
 
   // Throws std::invalid_argument listing every problem of params.validate().
   explicit Pid(PidParams params);
+  // The same for params.validate(loop): a PID for that loop.
+  Pid(PidParams params, const ValidationContext& loop);
 
   [[nodiscard]] std::string_view name() const noexcept override { return "pid"; }
   // The filter memory w exists only with derivative_source = filtered_difference.
   [[nodiscard]] std::size_t state_size() const noexcept override { return filtered() ? 2 : 1; }
+  [[nodiscard]] std::vector<ParamProblem> validate(const ValidationContext& loop) const override { return p_.validate(loop); }
   [[nodiscard]] std::span<const std::string_view> state_names() const noexcept override {
     return std::span<const std::string_view>(kStateNames).first(state_size());
   }

@@ -15,6 +15,7 @@
 // where each came from); everything else is the paper's.
 #include <array>
 #include <string_view>
+#include <vector>
 
 #include "cats/plant/plant.hpp"
 #include "cats/plant/reduced.hpp"
@@ -137,6 +138,12 @@ struct RigSensors {
 };
 
 struct RigParams {
+  // Every problem (key as in [rig], e.g. "cylinders.rod_m"; expected; got): each value within
+  // its [rig] range (docs/rig.md), rod < bore, a chamber volume on each side, pins apart, the
+  // relief valve opening above its cracking pressure and table1's tank pressure, air fraction
+  // < 1. Empty when valid. RigPlant's constructor throws for any.
+  [[nodiscard]] std::vector<ParamProblem> validate(const ReducedParams& table1) const;
+
   RigGeometry geometry;
   RigBearing bearing;
   RigCylinders cylinders;

@@ -89,6 +89,11 @@ struct Scenario {
 // not starting with '.' (so never "." or ".."). The name taken from a file's stem is made valid.
 [[nodiscard]] std::string scenario_name_problem(std::string_view name);
 
+// The loop that settings run a controller in, for the controller's validate(loop).
+[[nodiscard]] inline ValidationContext validation_context(const SimulationSettings& s) noexcept {
+  return s.mode == ControlMode::sampled ? ValidationContext::sampled_every(s.sample_period_s) : ValidationContext::continuous();
+}
+
 // controller_names(), plant_names(), make_controller() and make_plant(): cats/registry.hpp.
 
 }  // namespace cats
