@@ -239,7 +239,7 @@ TEST(Validate, TheLoaderGivesEveryProblemItsFileAndLine) {
 
 // `cats list` is read from the parsers: every key it lists, set to its listed default, loads.
 TEST(CatsList, EveryListedKeyAtItsDefaultLoads) {
-  std::size_t tried = 0;
+  std::size_t tried = 0, plant_keys = 0;
   for (const KeyDescription& k : describe_scenario_keys()) {
     if (k.section.find(' ') != std::string::npos || k.default_value == "unset" || k.default_value == "required") continue;
     if (k.section == "control" && k.key == "mode") continue;  // set below
@@ -250,8 +250,13 @@ TEST(CatsList, EveryListedKeyAtItsDefaultLoads) {
                                  : fmt::format("[control]\nmode = \"sampled\"\n[{}]\n{} = {}\n", k.section, k.key, k.default_value);
     EXPECT_NO_THROW((void)load_scenario(dir.write("k.toml", body))) << body;
     ++tried;
+    // The plants' sections ([plant], [rig] and its components) are listed and covered too.
+    for (const PlantEntry& e : plant_entries()) {
+      if (k.section == e.section || k.section.rfind(e.section + ".", 0) == 0) ++plant_keys;
+    }
   }
   EXPECT_GT(tried, 100u);
+  EXPECT_GT(plant_keys, 70u);
 }
 
 int run_cli(const std::string& args, std::string* out = nullptr) {

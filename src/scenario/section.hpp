@@ -107,7 +107,7 @@ class Section final : public SectionReader {
   }
 
   std::optional<std::vector<double>> optional_numbers(std::string_view key, Range range, KeyDoc doc = {}) override {
-    record(key, "unset", "an array of " + range.text().substr(2) + "s", doc);
+    record(key, "unset", "an array, each " + range.text(), doc);
     if (!has(key)) {
       take(key);
       return std::nullopt;
@@ -161,7 +161,7 @@ class Section final : public SectionReader {
   }
 
   std::vector<double> numbers(std::string_view key, Range range, KeyDoc doc = {}) {
-    record(key, "required", "an array of " + range.text().substr(2) + "s", doc);
+    record(key, "required", "an array, each " + range.text(), doc);
     return read_numbers(key, range);
   }
 
