@@ -180,7 +180,7 @@ TEST(Validate, PidParamsReportsEveryProblemAndTheConstructorThrows) {
     for (const std::string& k : keys) EXPECT_NE(std::string(e.what()).find(k), std::string::npos) << e.what();
   }
   // τ = 0 is a pure difference, valid in sampled mode; the period comes from the simulator
-  // (issue 9 item 2), so validate() does not judge it and the loader, which knows the mode, does.
+  // (issue 9 item 2), so validate() does not judge it and validate(loop) does (test_sections.cpp).
   p.derivative_source = DerivativeSource::filtered_difference;
   p.derivative_filter_time_constant_s = 0.0;
   p.kp_v_per_m = 1.0;

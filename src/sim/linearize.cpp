@@ -202,7 +202,8 @@ ScenarioLinearization linearize_scenario(const Scenario& scenario, const std::st
   sc.sim.mode = ControlMode::continuous;
   sc.sim.sampling = SamplingEffects{};
   const auto plant = make_plant(sc);
-  const auto controller = make_controller(sc, controller_name);
+  // Built for the scenario's own loop (a sampled PID may have τ = 0), which the sampled map runs.
+  const auto controller = make_controller(scenario, controller_name);
   ScenarioLinearization out;
   for (auto n : plant->state_names()) out.state_names.emplace_back(n);
   for (auto n : controller->state_names()) out.state_names.emplace_back(n);
