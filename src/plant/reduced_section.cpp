@@ -1,6 +1,8 @@
 // The reduced plant's registry entry: its [plant] section's parser (Table 1), also used for
 // dobapc's [dobapc.model]. Each key's plausible range is checked here; the relations between keys
 // are ReducedParams::validate()'s, reported at the key the file sets.
+#include <vector>
+
 #include <fmt/format.h>
 
 #include "cats/plant/reduced.hpp"
@@ -53,6 +55,10 @@ void blame_a_key_the_file_sets(const SectionReader& sec, const ReducedParams& p,
 ReducedParams read_reduced_params(SectionReader& sec, ReducedParams p, std::vector<std::string>& warnings) {
   for (const Key& k : kKeys) p.*k.field = sec.number(k.key, p.*k.field, k.range, k.doc);
   std::vector<ParamProblem> problems = p.validate();
+  if (!(p.supply_pressure_pa > p.tank_pressure_pa)) {
+    // [Pt, Ps] is empty: P2 cannot lie in it, and saying so as well would only repeat Ps <= Pt.
+    std::erase_if(problems, [](const ParamProblem& q) { return q.key == "passive_pressure_pa"; });
+  }
   for (ParamProblem& q : problems) blame_a_key_the_file_sets(sec, p, q);
   if (!problems.empty()) sec.fail(problems);
   // Plausibility: a pressure (other than the tank's) below 1 bar is most likely bar given as Pa.

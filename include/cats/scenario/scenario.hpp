@@ -39,13 +39,13 @@ struct Scenario {
   std::filesystem::path file;
   std::string name;
   std::string description;
-  std::string plant_model = "reduced";
+  std::string plant_model = default_plant_name();
   ReducedParams reduced;
   ReducedInitialState initial;
   Signal load_force_n = Signal::paper_load();
   double load_lever_arm_m = 5.0;  // L_load: T(t) = L_load·F(t)
   Signal reference_m = Signal::constant(0.0);
-  std::string controller = "pid";
+  std::string controller = default_controller_name();  // registry.hpp
   std::uint64_t seed = 1;  // [scenario] seed: the sensor noise generator's (sim.sampling.seed)
   SimulationSettings sim;
   // Every registered controller's parameters, read from its [name] section (registry.hpp), by
