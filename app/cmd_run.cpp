@@ -28,9 +28,9 @@ void cmd_run(const Options& o) {
   tx.commit();
   say_if_partial(out, dir);
   const bool ok = out.result.complete;
-  std::cout << fmt::format("{} / {}: {} in {:.3f} s wall, {} steps\n", sc.name, controller,
+  std::cout << fmt::format("{} / {}: {} in {:.3f} s wall, {} steps, {} rhs calls\n", sc.name, controller,
                            ok ? "complete" : out.result.interrupted ? "INTERRUPTED" : "INCOMPLETE",
-                           out.result.wall_time_s, out.result.steps);
+                           out.result.wall_time_s, out.result.steps, out.result.rhs_calls);
   for (const auto& [name, value] : out.metrics) std::cout << fmt::format("  {:<36} {:.6g}\n", name, value);
   std::cout << fmt::format("results in {}\n", dir.string());
   if (!ok && !out.result.interrupted) exit_status() = kExitDiverged;

@@ -17,16 +17,28 @@ struct Overloaded : Ts... {
 template <class... Ts>
 Overloaded(Ts...) -> Overloaded<Ts...>;
 
-SignalValue eval_paper(double t) noexcept {
+// Only the derivatives up to `order` are computed (the others are 0): a load needs its value only.
+SignalValue eval_paper(double t, int order) noexcept {
   constexpr double pi = std::numbers::pi;
   constexpr double scale = 1e5;  // N, eq. (28)
   if (t < 1.0) {
-    return {scale * (2.0 - 2.0 * std::cos(pi * t)), scale * 2.0 * pi * std::sin(pi * t),
-            scale * 2.0 * pi * pi * std::cos(pi * t), -scale * 2.0 * pi * pi * pi * std::sin(pi * t)};
+    const double c = std::cos(pi * t);
+    if (order == 0) return {scale * (2.0 - 2.0 * c)};
+    const double s = std::sin(pi * t);
+    return {scale * (2.0 - 2.0 * c), scale * 2.0 * pi * s, scale * 2.0 * pi * pi * c, -scale * 2.0 * pi * pi * pi * s};
   }
   const double w = 0.5 * pi;
-  return {scale * (7.0 - 3.0 * std::sin(w * t)), -scale * 3.0 * w * std::cos(w * t),
-          scale * 3.0 * w * w * std::sin(w * t), scale * 3.0 * w * w * w * std::cos(w * t)};
+  const double s = std::sin(w * t);
+  if (order == 0) return {scale * (7.0 - 3.0 * s)};
+  const double c = std::cos(w * t);
+  return {scale * (7.0 - 3.0 * s), -scale * 3.0 * w * c, scale * 3.0 * w * w * s, scale * 3.0 * w * w * w * c};
+}
+
+SignalValue truncated(SignalValue v, int order) noexcept {
+  if (order < 3) v.d3 = 0.0;
+  if (order < 2) v.d2 = 0.0;
+  if (order < 1) v.d1 = 0.0;
+  return v;
 }
 
 SignalValue eval_table(const Signal::Table& table, double t) noexcept {
@@ -43,25 +55,27 @@ SignalValue eval_table(const Signal::Table& table, double t) noexcept {
 
 }  // namespace
 
-SignalValue Signal::eval(double t) const noexcept {
+SignalValue Signal::eval(double t, int order) const noexcept {
   return std::visit(
       Overloaded{
           [](const Constant& c) { return SignalValue{c.value}; },
-          [t](const PaperLoad&) { return eval_paper(t); },
+          [t, order](const PaperLoad&) { return eval_paper(t, order); },
           [t](const Step& s) { return SignalValue{t < s.time_s ? s.initial : s.final}; },
-          [t](const Ramp& r) {
+          [t, order](const Ramp& r) {
             if (t < r.start_s) return SignalValue{r.initial};
             if (t >= r.end_s) return SignalValue{r.initial + r.slope_per_s * (r.end_s - r.start_s)};
-            return SignalValue{r.initial + r.slope_per_s * (t - r.start_s), r.slope_per_s};
+            return truncated({r.initial + r.slope_per_s * (t - r.start_s), r.slope_per_s}, order);
           },
-          [t](const Sine& s) {
+          [t, order](const Sine& s) {
             const double w = 2.0 * std::numbers::pi * s.frequency_hz;
             const double ph = w * t + s.phase_rad;
             const double a = s.amplitude;
-            return SignalValue{s.offset + a * std::sin(ph), a * w * std::cos(ph),
-                               -a * w * w * std::sin(ph), -a * w * w * w * std::cos(ph)};
+            const double sn = std::sin(ph);
+            if (order == 0) return SignalValue{s.offset + a * sn};
+            const double cs = std::cos(ph);
+            return truncated({s.offset + a * sn, a * w * cs, -a * w * w * sn, -a * w * w * w * cs}, order);
           },
-          [t](const Table& tab) { return eval_table(tab, t); },
+          [t, order](const Table& tab) { return truncated(eval_table(tab, t), order); },
       },
       kind_);
 }

@@ -47,7 +47,10 @@ class Signal {
   static Signal constant(double value) { return Signal(Constant{value}); }
   static Signal paper_load() { return Signal(PaperLoad{}); }
 
-  [[nodiscard]] SignalValue eval(double t_s) const noexcept;
+  // The value and its derivatives up to `order` (0–3); the higher ones are returned as 0 and not
+  // computed (the paper load's derivatives cost a sine and a cosine that a plant never uses).
+  [[nodiscard]] SignalValue eval(double t_s, int order = 3) const noexcept;
+  [[nodiscard]] double value(double t_s) const noexcept { return eval(t_s, 0).value; }
   [[nodiscard]] const Kind& kind() const noexcept { return kind_; }
   // Short human-readable description, e.g. "sine(offset=0, amplitude=1e-3, 0.5 Hz)".
   [[nodiscard]] std::string describe() const;

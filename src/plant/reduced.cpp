@@ -85,7 +85,7 @@ Measurement ReducedPlant::measure(double t_s, std::span<const double> x) const n
 }
 
 double ReducedPlant::load_torque_nm(double t_s) const noexcept {
-  return load_lever_arm_m_ * load_force_n_.eval(t_s).value;
+  return load_lever_arm_m_ * load_force_n_.value(t_s);
 }
 
 bool ReducedPlant::diverged(std::span<const double> x, std::string_view& why) const noexcept {

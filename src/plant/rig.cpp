@@ -117,7 +117,7 @@ double RigPlant::directional_position(double t_s) const noexcept {
 }
 
 double RigPlant::load_torque_nm(double t_s) const noexcept {
-  return direction_sign(t_s) * load_lever_arm_m_ * load_force_n_.eval(t_s).value;
+  return direction_sign(t_s) * load_lever_arm_m_ * load_force_n_.value(t_s);
 }
 
 RigTerms RigPlant::terms(double t_s, std::span<const double> x, double u_v) const noexcept {
@@ -227,7 +227,7 @@ RigTerms RigPlant::terms(double t_s, std::span<const double> x, double u_v) cons
   }
 
   // Load cylinders and bearing.
-  const double force = direction_sign(t_s) * load_force_n_.eval(t_s).value;
+  const double force = direction_sign(t_s) * load_force_n_.value(t_s);
   if (r_.load_cylinders.ideal) {
     k.load_torque_nm = -load_lever_arm_m_ * force;
   } else {

@@ -14,7 +14,7 @@ void ClosedLoop::state_scale(std::span<double> scale) const noexcept {
 
 double ClosedLoop::applied_command(double t_s, std::span<const double> z) const noexcept {
   const Measurement y = plant_.measure(t_s, plant_part(z));
-  return limit_command(controller_.command(controller_part(z), y, reference_at(reference_, t_s)), limit_v_);
+  return limit_command(controller_.command(controller_part(z), y, reference_at(reference_, t_s, reference_order_)), limit_v_);
 }
 
 void ClosedLoop::rhs(double t_s, std::span<const double> z, std::span<double> dz) const noexcept {
@@ -22,7 +22,7 @@ void ClosedLoop::rhs(double t_s, std::span<const double> z, std::span<double> dz
   const std::size_t m = controller_.state_size();
   const auto xp = z.first(n);
   const Measurement y = plant_.measure(t_s, xp);
-  const Reference r = reference_at(reference_, t_s);
+  const Reference r = reference_at(reference_, t_s, reference_order_);
   const double u_v = controller_.limited_command_and_derivative(z.subspan(n, m), y, r, limit_v_, dz.subspan(n, m));
   plant_.derivative(t_s, xp, u_v, dz.first(n));
 }

@@ -8,15 +8,11 @@
 #include <limits>
 #include <stdexcept>
 
-#include <boost/numeric/odeint.hpp>
-#include <cvode/cvode.h>
 #include <fmt/format.h>
-#include <nvector/nvector_serial.h>
-#include <sunlinsol/sunlinsol_dense.h>
-#include <sunmatrix/sunmatrix_dense.h>
+
+#include "cats/sim/integrator.hpp"
 
 namespace cats {
-namespace odeint = boost::numeric::odeint;
 using State = std::vector<double>;
 
 std::size_t Trajectory::column(std::string_view name) const {
@@ -47,265 +43,113 @@ void clear_stop() noexcept { g_stop_signal.store(0, std::memory_order_relaxed); 
 
 namespace {
 
-// Error norm of the adaptive method: each component against abs_tol·scale_i + rel_tol·|z_i|,
-// so that metres, pascals and newton-metres are weighed by their own typical size.
-struct ScaledErrorChecker {
-  using value_type = double;
-  using algebra_type = odeint::range_algebra;
-  using operations_type = odeint::default_operations;
-
-  State scale;
-  double abs_tol = 1e-8;
-  double rel_tol = 1e-8;
-
-  template <class St, class Deriv, class Err, class Time>
-  double error(algebra_type& /*algebra*/, const St& x_old, const Deriv& /*dxdt*/, Err& x_err, Time /*dt*/) const {
-    double worst = 0.0;
-    for (std::size_t i = 0; i < x_err.size(); ++i) {
-      worst = std::max(worst, std::abs(x_err[i]) / (abs_tol * scale[i] + rel_tol * std::abs(x_old[i])));
-    }
-    return worst;
-  }
-};
-
 // What the integrators advance: the continuous loop, or (sampled control) the plant under the
 // command held in the sampled loop's explicit state, read at every evaluation.
-struct LoopSystem {
+struct LoopSystem final : OdeSystem {
+  LoopSystem(const ClosedLoop& l, const SampledLoopState* s) : loop(l), sampled(s) {}
   const ClosedLoop& loop;
   const SampledLoopState* sampled = nullptr;  // null: continuous control
+  mutable std::size_t calls = 0;
 
-  [[nodiscard]] std::size_t size() const noexcept { return loop.size(); }
-  void rhs(double t_s, std::span<const double> z, std::span<double> dz) const noexcept {
+  [[nodiscard]] std::size_t size() const noexcept override { return loop.size(); }
+  void rhs(double t_s, std::span<const double> z, std::span<double> dz) const noexcept override {
+    ++calls;
     if (sampled != nullptr) {
       loop.rhs_held(t_s, z, sampled->held_u_v, dz);
     } else {
       loop.rhs(t_s, z, dz);
     }
   }
-  // Boost.Odeint system signature.
-  void operator()(const State& z, State& dz, double t_s) const noexcept { rhs(t_s, z, dz); }
 };
 
-using Dopri5 = odeint::runge_kutta_dopri5<State>;
-using ControlledDopri5 =
-    odeint::controlled_runge_kutta<Dopri5, ScaledErrorChecker, odeint::default_step_adjuster<double, double>,
-                                   odeint::initially_resizer, odeint::explicit_error_stepper_fsal_tag>;
-
-// SUNDIALS CVODE (BDF, dense Newton). Everything is allocated in init(); the right-hand side
-// callback only wraps the N_Vector data in spans.
-class Cvode {
+// Every instant at which something happens, in one place: output instants (no effect on the
+// right-hand side: interpolated inside steps), and the instants that end a step because the
+// right-hand side changes there: samples, the plant's breakpoints and delayed commands landing.
+class Scheduler {
  public:
-  Cvode() = default;
-  Cvode(const Cvode&) = delete;
-  Cvode& operator=(const Cvode&) = delete;
-  ~Cvode() {
-    if (mem_) CVodeFree(&mem_);
-    if (ls_) SUNLinSolFree(ls_);
-    if (a_) SUNMatDestroy(a_);
-    if (y_) N_VDestroy(y_);
-    if (abs_) N_VDestroy(abs_);
-    if (ctx_) SUNContext_Free(&ctx_);
+  Scheduler(std::vector<double> outputs, double sample_period_s, std::vector<double> breaks, double eps)
+      : outputs_(std::move(outputs)), ts_(sample_period_s), breaks_(std::move(breaks)), eps_(eps) {
+    std::sort(breaks_.begin(), breaks_.end());
+    while (next_break_ < breaks_.size() && breaks_[next_break_] <= 0.0) ++next_break_;
   }
 
-  // Returns an empty string or what failed.
-  std::string init(const LoopSystem& loop, const State& z, const State& scale, const IntegratorSettings& s) {
-    loop_ = &loop;
-    const auto n = static_cast<sunindextype>(z.size());
-    if (SUNContext_Create(nullptr, &ctx_) != 0) return "SUNContext_Create failed";
-    y_ = N_VNew_Serial(n, ctx_);
-    abs_ = N_VNew_Serial(n, ctx_);
-    a_ = SUNDenseMatrix(n, n, ctx_);
-    if (!y_ || !abs_ || !a_) return "CVODE vector or matrix allocation failed";
-    ls_ = SUNLinSol_Dense(y_, a_, ctx_);
-    mem_ = CVodeCreate(CV_BDF, ctx_);
-    if (!ls_ || !mem_) return "CVODE solver allocation failed";
-    copy_in(z);
-    for (std::size_t i = 0; i < z.size(); ++i) N_VGetArrayPointer(abs_)[i] = s.abs_tol * scale[i];
-    if (CVodeInit(mem_, &Cvode::rhs, 0.0, y_) != CV_SUCCESS) return "CVodeInit failed";
-    const bool set = CVodeSetUserData(mem_, this) == CV_SUCCESS && CVodeSVtolerances(mem_, s.rel_tol, abs_) == CV_SUCCESS &&
-                     CVodeSetLinearSolver(mem_, ls_, a_) == CVLS_SUCCESS && CVodeSetMaxStep(mem_, s.max_step_s) == CV_SUCCESS &&
-                     CVodeSetInitStep(mem_, std::min(s.step_s, s.max_step_s)) == CV_SUCCESS &&
-                     CVodeSetMaxNumSteps(mem_, 1000000) == CV_SUCCESS &&
-                     CVodeSetErrHandlerFn(mem_, &Cvode::on_error, this) == CV_SUCCESS;
-    if (!set) return "CVODE rejected its settings (tolerances, step limits or linear solver)";
-    return {};
+  [[nodiscard]] bool output_due(double t) const { return next_output_ < outputs_.size() && outputs_[next_output_] <= t + eps_; }
+  [[nodiscard]] bool sample_due(double t) const { return ts_ > 0.0 && static_cast<double>(next_sample_) * ts_ <= t + eps_; }
+  [[nodiscard]] bool outputs_done() const { return next_output_ == outputs_.size(); }
+  void output_done() { ++next_output_; }
+  void sample_done() { ++next_sample_; }
+  // Consumes the breakpoints reached at t; true if there was one.
+  bool take_breakpoints(double t) {
+    const std::size_t first = next_break_;
+    while (next_break_ < breaks_.size() && breaks_[next_break_] <= t + eps_) ++next_break_;
+    return next_break_ != first;
   }
-
-  // Integrates from t to exactly t_end, one internal step at a time. step(t, z) is called after
-  // each accepted step and returns false to stop. Returns false with message() on failure.
-  template <class StepFn>
-  bool advance(State& z, double& t, double t_end, StepFn&& step) {
-    if (reinit_) {
-      copy_in(z);
-      if (CVodeReInit(mem_, t, y_) != CV_SUCCESS) {
-        message_ = fmt::format("CVodeReInit failed at t = {:.6g} s", t);
-        return false;
-      }
-      reinit_ = false;
-    }
-    CVodeSetStopTime(mem_, t_end);
-    while (t < t_end) {
-      double t_ret = t;
-      const int flag = CVode(mem_, t_end, y_, &t_ret, CV_ONE_STEP);
-      if (flag < 0) {
-        message_ = fmt::format("CVODE failed at t = {:.6g} s (flag {}): {}", t, flag, last_error_);
-        return false;
-      }
-      copy_out(z);
-      t = flag == CV_TSTOP_RETURN ? t_end : t_ret;
-      if (!step(t, z)) return false;
-    }
-    return true;
+  // The next instant where the right-hand side changes (or the run ends), given the next
+  // delayed command's landing time. A delayed command that lands on a sample is applied there.
+  [[nodiscard]] double next_stop(double due_s) const {
+    double t_next = outputs_.back();
+    if (ts_ > 0.0) t_next = std::min(t_next, static_cast<double>(next_sample_) * ts_);
+    if (due_s < t_next - eps_) t_next = due_s;
+    if (next_break_ < breaks_.size() && breaks_[next_break_] < t_next - eps_) t_next = breaks_[next_break_];
+    return t_next;
   }
-
-  // The right-hand side jumped or z was changed outside the solver: restart from z.
-  void discontinuity() { reinit_ = true; }
-  [[nodiscard]] const std::string& message() const { return message_; }
+  // The next output instant strictly inside a step that ended at t_end on its way to t_stop
+  // (one within eps of t_stop is emitted there, with the events of that instant); or NaN.
+  [[nodiscard]] double output_inside(double t_end, double t_stop) const {
+    if (next_output_ == outputs_.size()) return std::numeric_limits<double>::quiet_NaN();
+    const double t_out = outputs_[next_output_];
+    return t_out <= t_end && t_out < t_stop - eps_ ? t_out : std::numeric_limits<double>::quiet_NaN();
+  }
+  [[nodiscard]] std::size_t output_count() const { return outputs_.size(); }
 
  private:
-  static int rhs(sunrealtype t, N_Vector y, N_Vector ydot, void* user) {
-    const auto* self = static_cast<const Cvode*>(user);
-    const std::size_t n = self->loop_->size();
-    self->loop_->rhs(t, std::span<const double>(N_VGetArrayPointer(y), n), std::span<double>(N_VGetArrayPointer(ydot), n));
-    for (std::size_t i = 0; i < n; ++i) {
-      if (!std::isfinite(N_VGetArrayPointer(ydot)[i])) return 1;  // recoverable: CVODE retries smaller
-    }
-    return 0;
-  }
-  static void on_error(int /*code*/, const char* /*module*/, const char* /*function*/, char* msg, void* user) {
-    static_cast<Cvode*>(user)->last_error_ = msg ? msg : "";
-  }
-  void copy_in(const State& z) { std::copy(z.begin(), z.end(), N_VGetArrayPointer(y_)); }
-  void copy_out(State& z) const { std::copy_n(N_VGetArrayPointer(y_), z.size(), z.begin()); }
-
-  const LoopSystem* loop_ = nullptr;
-  SUNContext ctx_ = nullptr;
-  N_Vector y_ = nullptr;
-  N_Vector abs_ = nullptr;
-  SUNMatrix a_ = nullptr;
-  SUNLinearSolver ls_ = nullptr;
-  void* mem_ = nullptr;
-  bool reinit_ = false;
-  std::string message_;
-  std::string last_error_;
+  std::vector<double> outputs_;
+  double ts_;  // 0: continuous control
+  std::vector<double> breaks_;
+  double eps_;
+  std::size_t next_output_ = 0;
+  std::size_t next_sample_ = 0;
+  std::size_t next_break_ = 0;
 };
 
-class Run {
+// Why a run stopped, with the time and the whole state.
+class Outcome {
  public:
-  Run(const LoopSystem& system, const SimulationSettings& s) : system_(system), loop_(system.loop), s_(s) {}
+  explicit Outcome(std::vector<std::string> names) : names_(std::move(names)) {}
 
-  // Checks z after an accepted step; fills error_ when the run must stop.
-  bool healthy(double t, const State& z) {
+  // Checks z after an accepted step.
+  RunStatus check(const ClosedLoop& loop, double t, std::span<const double> z) {
     if (stop_requested() != 0) return interrupt(t);
     std::string_view why;
     const bool finite = std::all_of(z.begin(), z.end(), [](double v) { return std::isfinite(v); });
     if (!finite) why = "non-finite state";
-    if (finite && !loop_.plant().diverged(loop_.plant_part(z), why)) return true;
-    return fail(t, z, why);
+    if (finite && !loop.plant().diverged(loop.plant_part(z), why)) return RunStatus::ok;
+    return fail(RunStatus::diverged, t, z, why);
   }
 
-  // Checks a sampled command; a controller whose memory has run away gives NaN here first.
-  bool command_finite(double t, double u_v, const State& z) {
-    return std::isfinite(u_v) || fail(t, z, "the controller's command is not finite");
-  }
-
-  bool fail(double t, const State& z, std::string_view why) {
-    error_ = fmt::format("diverged at t = {:.6g} s ({}):", t, why);
+  RunStatus fail(RunStatus status, double t, std::span<const double> z, std::string_view why) {
+    const char* what = status == RunStatus::diverged ? "diverged" : status == RunStatus::step_too_small ? "step too small" : "solver failed";
+    status_ = status;
+    error_ = fmt::format("{} at t = {:.6g} s ({}):", what, t, why);
     for (std::size_t i = 0; i < z.size(); ++i) error_ += fmt::format(" {} = {:.6g}", names_[i], z[i]);
-    return false;
+    return status;
   }
 
-  bool interrupt(double t) {
+  RunStatus interrupt(double t) {
     const int sig = stop_requested();
     const std::string name = sig == SIGINT ? "SIGINT" : sig == SIGTERM ? "SIGTERM" : fmt::format("signal {}", sig);
     error_ = fmt::format("interrupted by {} at t = {:.6g} s", name, t);
-    interrupted_ = true;
-    return false;
+    status_ = RunStatus::interrupted;
+    return status_;
   }
-  [[nodiscard]] bool interrupted() const { return interrupted_; }
 
-  void set_names(std::vector<std::string> names) { names_ = std::move(names); }
+  [[nodiscard]] RunStatus status() const { return status_; }
   [[nodiscard]] const std::string& error() const { return error_; }
-  [[nodiscard]] std::size_t steps() const { return steps_; }
-
-  // Integrates z from t to exactly t_end. Returns false with error() set on failure.
-  bool rk4(State& z, double& t, double t_end) {
-    // Equal steps no longer than step_s that end exactly on t_end (an output or sample instant).
-    const double t0 = t;
-    const double span = t_end - t0;
-    const auto n = static_cast<std::size_t>(std::max(1.0, std::ceil(span / s_.integrator.step_s * (1.0 - 1e-9))));
-    const double dt = span / static_cast<double>(n);
-    for (std::size_t i = 1; i <= n; ++i) {
-      rk4_.do_step(system_, z, t, dt);
-      t = i == n ? t_end : t0 + static_cast<double>(i) * dt;
-      ++steps_;
-      if (!healthy(t, z)) return false;
-    }
-    return true;
-  }
-
-  bool dopri5(State& z, double& t, double t_end) {
-    const double max_step = s_.integrator.max_step_s;
-    while (t < t_end) {
-      const double remaining = t_end - t;
-      const bool landing = dt_ >= remaining;
-      double dt = landing ? remaining : dt_;
-      double t_try = t;
-      const auto result = dopri5_.try_step(system_, z, t_try, dt);
-      if (result == odeint::success) {
-        t = landing ? t_end : t_try;
-        if (!landing) dt_ = std::min(dt, max_step);
-        ++steps_;
-        if (!healthy(t, z)) return false;
-      } else {
-        dt_ = dt;
-        if (dt_ < 1e-14 * (1.0 + t)) {
-          return fail(t, z, fmt::format("step size underflow, dt = {:.3g} s", dt_));
-        }
-      }
-    }
-    return true;
-  }
-
-  void init_dopri5(const State& scale) {
-    ScaledErrorChecker checker{scale, s_.integrator.abs_tol, s_.integrator.rel_tol};
-    dopri5_ = ControlledDopri5(checker, odeint::default_step_adjuster<double, double>(s_.integrator.max_step_s));
-    dt_ = std::min(s_.integrator.step_s, s_.integrator.max_step_s);
-  }
-
-  bool init_cvode(const State& z, const State& scale) {
-    error_ = cvode_.init(system_, z, scale, s_.integrator);
-    return error_.empty();
-  }
-
-  bool cvode(State& z, double& t, double t_end) {
-    const bool ok = cvode_.advance(z, t, t_end, [this](double ts, const State& zs) {
-      ++steps_;
-      return healthy(ts, zs);
-    });
-    if (!ok && error_.empty()) error_ = cvode_.message();
-    return ok;
-  }
-
-  // The right-hand side jumped (a new sample): the stored first-same-as-last derivative is
-  // stale, and CVODE's history no longer describes the state.
-  void discontinuity() {
-    dopri5_.reset();
-    cvode_.discontinuity();
-  }
 
  private:
-  const LoopSystem& system_;
-  const ClosedLoop& loop_;
-  const SimulationSettings& s_;
-  odeint::runge_kutta4<State> rk4_;
-  ControlledDopri5 dopri5_;
-  Cvode cvode_;
-  double dt_ = 0.0;
-  std::size_t steps_ = 0;
-  bool interrupted_ = false;
-  std::string error_;
   std::vector<std::string> names_;
+  RunStatus status_ = RunStatus::ok;
+  std::string error_;
 };
 
 void validate(const SimulationSettings& s) {
@@ -353,7 +197,7 @@ SimulationResult simulate(const Plant& plant, const Controller& controller, cons
   const double ts = settings.sample_period_s;
   const SampledIo io(settings.sampling, ts, settings.command_limit_v);
   SampledLoopState sampled_state = io.initial_state();
-  const LoopSystem system{loop, sampled ? &sampled_state : nullptr};
+  const LoopSystem system(loop, sampled ? &sampled_state : nullptr);
 
   const std::size_t n = plant.state_size();
   const std::size_t m = controller.state_size();
@@ -374,89 +218,104 @@ SimulationResult simulate(const Plant& plant, const Controller& controller, cons
   traj.values.reserve(outputs.size() * traj.columns.size());
   std::vector<double> signal_values(signal_names.size());
 
-  Run run(system, settings);
-  run.set_names(result.state_names);
-  if (settings.integrator.method == IntegratorMethod::dopri5) run.init_dopri5(scale);
-  bool ok = settings.integrator.method != IntegratorMethod::cvode || run.init_cvode(z, scale);
-
+  const auto integrator = make_integrator(system, settings.integrator, scale);
+  Outcome outcome(result.state_names);
   const double eps = 1e-9 * std::min(settings.output_period_s, sampled ? ts : settings.output_period_s);
+  Scheduler schedule(outputs, sampled ? ts : 0.0, plant.breakpoints_s(), eps);
+
+  // The one place a row is written, at an output instant t_s with the state z there.
+  auto emit = [&](double t_s, std::span<const double> zt, double u_applied_v) {
+    const Measurement y = plant.measure(t_s, loop.plant_part(zt));
+    const Reference r = reference_at(reference_m, t_s);
+    controller.signals(loop.controller_part(zt), y, r, signal_values);
+    for (double v : {t_s, r.x_m, y.x_m, y.v_mps, y.p1_pa, y.p2_pa, u_applied_v, plant.load_torque_nm(t_s), y.x_m - r.x_m}) {
+      traj.values.push_back(v);
+    }
+    traj.values.insert(traj.values.end(), signal_values.begin(), signal_values.end());
+    if (progress) progress(t_s / settings.duration_s);
+  };
+  auto applied = [&](double t_s, std::span<const double> zt) {
+    return sampled ? sampled_state.held_u_v : loop.applied_command(t_s, zt);
+  };
+
+  State z_out(n + m);
   double t = 0.0;
-  std::size_t next_output = 0;
-  std::size_t next_sample = 0;
   double u_sample_v = 0.0;  // the limited command of this sample, before DAC and delay
-  std::vector<double> breaks = plant.breakpoints_s();
-  std::sort(breaks.begin(), breaks.end());
-  std::size_t next_break = 0;
-  while (next_break < breaks.size() && breaks[next_break] <= 0.0) ++next_break;
-  while (ok) {
+  bool restart = true;
+  RunStatus status = RunStatus::ok;
+  while (status == RunStatus::ok) {
+    // Everything due at t, in this order: breakpoints, the sample, a delayed command landing,
+    // the output row, the controller's memory update.
     if (stop_requested() != 0) {
-      ok = run.interrupt(t);
+      status = outcome.interrupt(t);
       break;
     }
-    const auto xp = loop.plant_part(z);
-    const auto xc_const = loop.controller_part(z);
-    const bool at_sample = sampled && static_cast<double>(next_sample) * ts <= t + eps;
-    const bool at_output = next_output < outputs.size() && outputs[next_output] <= t + eps;
-    if (next_break < breaks.size() && breaks[next_break] <= t + eps) {
-      while (next_break < breaks.size() && breaks[next_break] <= t + eps) ++next_break;
-      run.discontinuity();
-    }
-    Measurement y{};
+    const bool at_sample = schedule.sample_due(t);
+    const bool at_output = schedule.output_due(t);
+    if (schedule.take_breakpoints(t)) restart = true;
     Measurement y_sensed{};
     Reference r{};
-    if (at_sample || at_output) {
-      y = plant.measure(t, xp);
-      r = reference_at(reference_m, t);
-    }
     if (at_sample) {
-      y_sensed = io.sense(sampled_state, y);
-      u_sample_v = limit_command(controller.sampled_command(xc_const, y_sensed, r, ts), settings.command_limit_v);
-      if (!run.command_finite(t, u_sample_v, z)) {
-        ok = false;
+      r = reference_at(reference_m, t);
+      y_sensed = io.sense(sampled_state, plant.measure(t, loop.plant_part(z)));
+      u_sample_v = limit_command(controller.sampled_command(loop.controller_part(z), y_sensed, r, ts), settings.command_limit_v);
+      if (!std::isfinite(u_sample_v)) {
+        status = outcome.fail(RunStatus::diverged, t, z, "the controller's command is not finite");
         break;
       }
       io.submit(sampled_state, t, u_sample_v);
     }
-    if (sampled && io.apply_due(sampled_state, t + eps)) run.discontinuity();
+    if (sampled && io.apply_due(sampled_state, t + eps)) restart = true;
     if (at_output) {
-      const double u = sampled ? sampled_state.held_u_v : loop.applied_command(t, z);
-      controller.signals(xc_const, y, r, signal_values);
-      for (double v : {t, r.x_m, y.x_m, y.v_mps, y.p1_pa, y.p2_pa, u, plant.load_torque_nm(t), y.x_m - r.x_m}) {
-        traj.values.push_back(v);
-      }
-      traj.values.insert(traj.values.end(), signal_values.begin(), signal_values.end());
-      ++next_output;
-      if (progress) progress(t / settings.duration_s);
+      emit(t, z, applied(t, z));
+      schedule.output_done();
     }
     if (at_sample) {
       std::span<double> xc(z.data() + n, m);
       controller.advance(xc, y_sensed, r, u_sample_v, ts);
-      ++next_sample;
-      run.discontinuity();
+      schedule.sample_done();
+      restart = true;
     }
-    if (next_output == outputs.size()) break;
-    double t_next = outputs[next_output];
-    if (sampled) {
-      t_next = std::min(t_next, static_cast<double>(next_sample) * ts);
-      // A delayed command lands between samples; one that lands on a sample is applied there.
-      const double due = SampledIo::next_due_s(sampled_state);
-      if (due < t_next - eps) t_next = due;
+    if (schedule.outputs_done()) break;
+
+    const double t_stop = schedule.next_stop(sampled ? SampledIo::next_due_s(sampled_state) : std::numeric_limits<double>::infinity());
+    if (restart) {
+      status = integrator->restart(t, z);
+      if (status != RunStatus::ok) {
+        outcome.fail(status, t, z, integrator->message());
+        break;
+      }
+      restart = false;
     }
-    if (next_break < breaks.size() && breaks[next_break] < t_next - eps) t_next = breaks[next_break];
-    switch (settings.integrator.method) {
-      case IntegratorMethod::rk4: ok = run.rk4(z, t, t_next); break;
-      case IntegratorMethod::dopri5: ok = run.dopri5(z, t, t_next); break;
-      case IntegratorMethod::cvode: ok = run.cvode(z, t, t_next); break;
+    while (integrator->t() < t_stop) {
+      status = integrator->step(t_stop);
+      if (status != RunStatus::ok) {
+        outcome.fail(status, integrator->t(), integrator->state(), integrator->message());
+        break;
+      }
+      status = outcome.check(loop, integrator->t(), integrator->state());
+      if (status != RunStatus::ok) break;
+      for (double t_out = schedule.output_inside(integrator->t(), t_stop); !std::isnan(t_out);
+           t_out = schedule.output_inside(integrator->t(), t_stop)) {
+        integrator->state_at(t_out, z_out);
+        emit(t_out, z_out, applied(t_out, z_out));
+        schedule.output_done();
+      }
     }
-    if (!ok) break;
+    t = integrator->t();
+    const auto reached = integrator->state();
+    std::copy(reached.begin(), reached.end(), z.begin());
   }
 
+  const bool ok = status == RunStatus::ok;
+  result.status = status;
   result.complete = ok;
-  result.interrupted = run.interrupted();
-  result.error = ok ? std::string() : run.error();
+  result.interrupted = status == RunStatus::interrupted;
+  result.error = ok ? std::string() : outcome.error();
   result.end_time_s = t;
   result.final_state = z;
-  result.steps = run.steps();
+  result.steps = integrator->steps();
+  result.rhs_calls = system.calls;
   result.wall_time_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - wall_start).count();
   return result;
 }

@@ -74,6 +74,9 @@ class Controller {
   virtual void advance(std::span<double> xc, const Measurement& y, const Reference& r,
                        double u_applied_v, double period_s) const noexcept;
 
+  // How many derivatives of the reference the continuous law reads (0–3): the right-hand side
+  // evaluates no more. Default 3 (x_d, dx_d/dt, d2x_d/dt2, d3x_d/dt3).
+  [[nodiscard]] virtual int reference_derivatives() const noexcept { return 3; }
   // Internal signals for logging (e.g. the sliding surface); names carry units.
   [[nodiscard]] virtual std::span<const std::string_view> signal_names() const noexcept { return {}; }
   virtual void signals(std::span<const double> /*xc*/, const Measurement& /*y*/, const Reference& /*r*/,

@@ -58,6 +58,7 @@ class Pid final : public Controller {
   explicit Pid(PidParams params);
 
   [[nodiscard]] std::string_view name() const noexcept override { return "pid"; }
+  [[nodiscard]] int reference_derivatives() const noexcept override { return 1; }  // x_d and dx_d/dt
   // The filter memory w exists only with derivative_source = filtered_difference.
   [[nodiscard]] std::size_t state_size() const noexcept override { return filtered() ? 2 : 1; }
   [[nodiscard]] std::span<const std::string_view> state_names() const noexcept override {

@@ -14,15 +14,20 @@ namespace cats {
 
 enum class ControlMode { continuous, sampled };
 
-[[nodiscard]] inline Reference reference_at(const Signal& reference_m, double t_s) noexcept {
-  const SignalValue r = reference_m.eval(t_s);
+// The reference at t_s with its derivatives up to `order` (the rest 0).
+[[nodiscard]] inline Reference reference_at(const Signal& reference_m, double t_s, int order = 3) noexcept {
+  const SignalValue r = reference_m.eval(t_s, order);
   return {r.value, r.d1, r.d2, r.d3};
 }
 
 class ClosedLoop {
  public:
   ClosedLoop(const Plant& plant, const Controller& controller, const Signal& reference_m, double command_limit_v)
-      : plant_(plant), controller_(controller), reference_(reference_m), limit_v_(command_limit_v) {}
+      : plant_(plant),
+        controller_(controller),
+        reference_(reference_m),
+        limit_v_(command_limit_v),
+        reference_order_(controller.reference_derivatives()) {}
 
   [[nodiscard]] std::size_t size() const noexcept { return plant_.state_size() + controller_.state_size(); }
   [[nodiscard]] std::size_t plant_size() const noexcept { return plant_.state_size(); }
@@ -61,6 +66,7 @@ class ClosedLoop {
   const Controller& controller_;
   const Signal& reference_;
   double limit_v_;
+  int reference_order_;  // the reference derivatives the controller reads
 };
 
 }  // namespace cats

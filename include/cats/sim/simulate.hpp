@@ -16,6 +16,16 @@ enum class IntegratorMethod {
   cvode,   // SUNDIALS CVODE: variable-order BDF, Newton with a dense direct solver (stiff plants)
 };
 
+// How a run, or one integrator call, ended.
+enum class RunStatus {
+  ok,              // completed (or, for one integrator call, the step was taken)
+  diverged,        // non-finite state or command, or the plant left its model's region
+  step_too_small,  // the adaptive step shrank to round-off (a singularity, a discontinuity not declared)
+  interrupted,     // request_stop() (SIGINT, SIGTERM)
+  solver_failed,   // the solver gave up for another reason (CVODE's flags: too much work, setup failed…)
+};
+[[nodiscard]] const char* run_status_name(RunStatus status) noexcept;
+
 struct IntegratorSettings {
   IntegratorMethod method = IntegratorMethod::dopri5;
   double step_s = 1e-5;      // rk4: the step; dopri5, cvode: the first trial step
@@ -58,8 +68,9 @@ struct Trajectory {
 };
 
 struct SimulationResult {
-  bool complete = false;
-  bool interrupted = false;   // stopped by request_stop() (then complete is false)
+  RunStatus status = RunStatus::ok;
+  bool complete = false;      // status == ok
+  bool interrupted = false;   // status == interrupted: stopped by request_stop() (then complete is false)
   std::string error;          // why the run stopped early (empty when complete)
   double end_time_s = 0.0;    // the last time reached
   Trajectory trajectory;
@@ -67,6 +78,7 @@ struct SimulationResult {
   std::vector<double> final_state;  // closed-loop state z at end_time_s
   double wall_time_s = 0.0;
   std::size_t steps = 0;      // accepted integrator steps
+  std::size_t rhs_calls = 0;  // evaluations of the closed loop's right-hand side (Jacobians included)
 };
 
 // Called at output instants with the fraction of the run done (0..1).
