@@ -27,12 +27,13 @@ def main():
     ap.add_argument("--repeat", type=int, default=5)
     ap.add_argument("--ref-method", default="dopri5", help="the 1e-12 reference run's method")
     ap.add_argument("--methods", default="dopri5,cvode")
+    ap.add_argument("--ref-tol", default="1e-12")
     ap.add_argument("--tols", default="1e-6,1e-7,1e-8,1e-9,1e-10")
     ap.add_argument("--max-steps", default="1e-3,1e-2", help="max_step_s values tried for cvode")
     a = ap.parse_args()
     tmp = tempfile.mkdtemp(prefix="cats-wp-")
     ref_m, ref = run(a.cats, a.scenario, a.controller,
-                     [f"integrator.method={a.ref_method}", "integrator.rel_tol=1e-12", "integrator.abs_tol=1e-12"], tmp + "/ref")
+                     [f"integrator.method={a.ref_method}", f"integrator.rel_tol={a.ref_tol}", f"integrator.abs_tol={a.ref_tol}"], tmp + "/ref")
     print(f"| method | tol | max_step_s | max abs e diff (m) | steps | rhs calls | time (ms) |")
     print(f"|---|---|---|---:|---:|---:|---:|")
     for method in a.methods.split(","):

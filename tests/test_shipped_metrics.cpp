@@ -1,12 +1,28 @@
 // Every shipped scenario gives the metrics it gave before the registry, the sampling channel and
 // the spec (issue 9): tests/data/shipped_metrics.json holds them, recorded from the command's
-// metrics.json on main before that change. Values are compared to 1e-9 relative (the runs are
-// deterministic, so a difference is a change of the computation, not noise); counts exactly.
+// metrics.json on main before that change.
+//
+// Since dense output (issue 10) the rows at output instants are interpolated instead of being
+// step ends, so the metrics move by the integrator's error and the step counts drop (fewer step
+// ends). Each scenario therefore has its own relative tolerance, derived from its integrator's
+// accuracy: for each run, d_rec = the largest relative difference of any metric between the
+// recorded values and a run at rel_tol = abs_tol = 1e-11 (1e-12 makes CVODE flip one quantised
+// sensor reading on rig-reversal, moving its RMS error by 23 %: 1e-11 is the finest converged
+// reference), and d_new = the same for the dense-output run. |new − recorded| <= d_new + d_rec,
+// and the bound is 3·(d_rec + d_new), rounded up. Measured (d_rec, d_new):
+//   paper-plc dobapc 1.2e-2, 1.2e-2 (max_abs_b_hat: the sampled loop; the run itself is unchanged)
+//   paper-plc pid 3.8e-6, 3.8e-6     paper-rig dobapc 2.7e-3, 2.5e-4   paper-rig pid 1.3e-6, 2.4e-7
+//   paper dobapc 6.5e-7, 3.5e-7      paper pid 1.6e-6, 2.4e-5 (max_abs_u_v: PID's lightly damped
+//   resonance, −0.9 ± 172i, carries the error)   rig-clockwise dobapc 8.9e-4, 1.3e-4
+//   rig-clockwise pid 1.3e-6, 2.6e-7 rig-reversal dobapc 9.3e-5, 1.3e-4   rig-reversal pid 1.3e-7, 1.6e-6
+//   sine-tracking dobapc 8.7e-7, 5.1e-7   sine-tracking pid 5.6e-5, 3.8e-6
+// (command: scripts/shipped-tolerances.py build/cats). Steps are printed, not compared.
 #include <gtest/gtest.h>
 
 #include <algorithm>
 #include <cctype>
 #include <cmath>
+#include <cstdio>
 #include <filesystem>
 #include <fstream>
 #include <optional>
@@ -36,6 +52,20 @@ std::optional<double> metric(const Metrics& m, const std::string& name) {
   return std::nullopt;
 }
 
+// 3·(d_rec + d_new) of the comment above, rounded up.
+double tolerance(const std::string& id) {
+  static const std::vector<std::pair<std::string, double>> table = {
+      {"paper-plc.toml/dobapc", 8e-2},   {"paper-plc.toml/pid", 3e-5},     {"paper-rig.toml/dobapc", 9e-3},
+      {"paper-rig.toml/pid", 5e-6},      {"paper.toml/dobapc", 3e-6},      {"paper.toml/pid", 8e-5},
+      {"rig-clockwise.toml/dobapc", 4e-3}, {"rig-clockwise.toml/pid", 5e-6}, {"rig-reversal.toml/dobapc", 7e-4},
+      {"rig-reversal.toml/pid", 6e-6},   {"sine-tracking.toml/dobapc", 5e-6}, {"sine-tracking.toml/pid", 2e-4}};
+  for (const auto& [name, tol] : table) {
+    if (name == id) return tol;
+  }
+  ADD_FAILURE() << id << " has no tolerance";
+  return 0.0;
+}
+
 class ShippedMetrics : public ::testing::TestWithParam<std::string> {};
 
 TEST_P(ShippedMetrics, AreTheValuesRecordedBeforeIssueNine) {
@@ -46,6 +76,7 @@ TEST_P(ShippedMetrics, AreTheValuesRecordedBeforeIssueNine) {
   const Scenario sc = load_scenario(kSource / "scenarios" / file);
   const RunOutput run = run_scenario(sc, controller);
   EXPECT_EQ(run.result.complete, want.at("complete").get<bool>()) << run.result.error;
+  const double tol = tolerance(id);
   std::size_t compared = 0;
   for (const auto& [key, value] : want.items()) {
     if (key == "complete") continue;
@@ -55,11 +86,11 @@ TEST_P(ShippedMetrics, AreTheValuesRecordedBeforeIssueNine) {
                                                                   : metric(run.metrics, key);
     ASSERT_TRUE(got.has_value()) << id << ": metric " << key << " is gone";
     if (key == "integrator_steps") {
-      EXPECT_EQ(*got, w) << id << ": " << key;
+      std::printf("[ %s ] %.0f steps (recorded %.0f)\n", id.c_str(), *got, w);
     } else if (std::isnan(w)) {
       EXPECT_TRUE(std::isnan(*got)) << id << ": " << key;
     } else {
-      EXPECT_NEAR(*got, w, 1e-9 * std::abs(w)) << id << ": " << key;
+      EXPECT_NEAR(*got, w, tol * std::abs(w)) << id << ": " << key;
     }
     ++compared;
   }
