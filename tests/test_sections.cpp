@@ -14,6 +14,7 @@
 
 #include "cats/control/adrc.hpp"
 #include "cats/control/pid.hpp"
+#include "cats/plant/reduced.hpp"
 #include "cats/plant/rig.hpp"
 #include "cats/registry.hpp"
 #include "cats/run.hpp"
@@ -176,6 +177,19 @@ TEST(ModeAware, RunScenarioChecksTheControllerForItsLoop) {
     const RunOutput out = run_scenario(sc, name);
     EXPECT_TRUE(out.result.complete) << name << ": " << out.result.error;
   }
+}
+
+// simulate() itself checks the controller for the loop it runs it in: a Pid built in code without
+// its loop (τ = 0) is refused for continuous control instead of dividing by zero.
+TEST(ModeAware, SimulateChecksTheControllerForItsLoop) {
+  const ReducedPlant plant(ReducedParams{}, {}, Signal::constant(0.0), 5.0);
+  const Pid pid(unfiltered_pid());
+  SimulationSettings s;
+  s.duration_s = 0.01;
+  EXPECT_THAT([&] { (void)simulate(plant, pid, Signal::constant(0.0), s); },
+              testing::ThrowsMessage<std::invalid_argument>(HasSubstr("derivative_filter_time_constant_s")));
+  s.mode = ControlMode::sampled;
+  EXPECT_TRUE(simulate(plant, pid, Signal::constant(0.0), s).complete);
 }
 
 // `cats list` shows the plants' keys, each with its doc, from the parsers.
