@@ -36,8 +36,8 @@ const std::vector<Row>& rows() {
       {"max |e| after 0.3 s", "max_abs_error_after_0p3s_m", "0.05"},
       {"RMS e", "rms_error_m", ""},
       {"max |u|", "max_abs_u_v", ""},
-      {"max |s|", "max_abs_s", "0.04"},
-      {"max |s| after 0.3 s", "max_abs_s_after_0p3s", "0.01"},
+      {"max |s|", "max_abs_s_mps", "0.04"},
+      {"max |s| after 0.3 s", "max_abs_s_mps_after_0p3s", "0.01"},
       {"max |x3 - y3|", "max_abs_z3_pa", "10"},
       {"max |x3 - y3| after 0.3 s", "max_abs_z3_pa_after_0p3s", "5"},
       {"max |v - v_hat|", "max_abs_v_tilde_mps", "3"},
@@ -202,7 +202,7 @@ std::vector<Figure> paper_figures(const Scenario& sc, const std::vector<RunOutpu
   const std::string c = controller_colour(d.controller);
 
   figs.push_back(figure("fig6a_sliding_surface", title("Fig 6a, sliding surface s (dobapc)"),
-                        {panel("s", display_unit("s").name, {series(d, "s", display_unit("s").scale, "s", c)})}));
+                        {panel("s", display_unit("s_mps").name, {series(d, "s_mps", display_unit("s_mps").scale, "s", c)})}));
 
   // Pressures: the axis never goes beyond [Pt, Ps] plus 5 % (a spike is marked, not autoscaled).
   const DisplayUnit bar = display_unit("p1_pa");
@@ -225,12 +225,12 @@ std::vector<Figure> paper_figures(const Scenario& sc, const std::vector<RunOutpu
                          panel("v - v_hat", mms.name, {series(d, "v_tilde_mps", mms.scale, "v - v_hat", c)})}));
 
   const DisplayUnit torque = engineering_unit("N·m", max_abs({&d}, "load_torque_nm"));
-  const DisplayUnit b = engineering_unit("N·m·s", max_abs({&d}, "b_hat"));
+  const DisplayUnit b = engineering_unit("N·m·s", max_abs({&d}, "b_hat_n_m_s"));
   figs.push_back(figure("fig7b_estimates", title("Fig 7b, torque estimate T_hat beside the true load torque, and B_hat (dobapc)"),
                         {panel("torque", torque.name,
                                {series(d, "load_torque_nm", torque.scale, "T (true)", black, truth),
                                 series(d, "t_hat_nm", torque.scale, "T_hat", c, dashed)}),
-                         panel("B_hat", b.name, {series(d, "b_hat", b.scale, "B_hat", c)})}));
+                         panel("B_hat", b.name, {series(d, "b_hat_n_m_s", b.scale, "B_hat", c)})}));
   return figs;
 }
 
@@ -249,7 +249,7 @@ void cmd_compare(const Options& o) {
   tx.write([&] {
     for (const std::string& c : controllers) {
       if (stop_requested() != 0) break;  // interrupted: start no other run
-      runs.push_back(run_and_write(sc, c, tx.dir() / c));
+      runs.push_back(run_and_write(sc, c, tx.dir() / c, true));
       all_ok = all_ok && runs.back().result.complete;
     }
     text = table(sc, runs, false);

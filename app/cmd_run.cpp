@@ -24,7 +24,7 @@ void cmd_run(const Options& o) {
   const std::filesystem::path dir = o.out.empty() ? default_out(sc, controller) : std::filesystem::path(o.out);
   OutputTransaction tx = prepare_out_dir(dir, "run");
   RunOutput out;
-  tx.write([&] { out = run_and_write(sc, controller, tx.dir()); });
+  tx.write([&] { out = run_and_write(sc, controller, tx.dir(), false); });
   tx.commit();
   say_if_partial(out, dir);
   const bool ok = out.result.complete;

@@ -127,13 +127,13 @@ OutputTransaction prepare_out_dir(const std::filesystem::path& dir, std::string_
   }
 }
 
-RunOutput run_and_write(const Scenario& sc, const std::string& controller, const std::filesystem::path& dir) {
+RunOutput run_and_write(const Scenario& sc, const std::string& controller, const std::filesystem::path& dir,
+                        bool keep_trajectory) {
   RunOutput out;
   {
     Progress bar(fmt::format("{} {}", sc.name, controller), sc.sim.duration_s, "s", "t=");
-    out = run_scenario(sc, controller, [&bar](double f) { bar(f); });
+    out = run_into(dir, sc, controller, RunOptions{keep_trajectory, nullptr, [&bar](double f) { bar(f); }});
   }
-  write_run(dir, sc, out);
   if (!out.result.complete) {
     std::cerr << fmt::format("cats: {} on {}: {}\n", controller, sc.file.string(), out.result.error);
   }

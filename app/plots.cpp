@@ -34,8 +34,9 @@ struct UnitRule {
   double scale;
 };
 constexpr std::array kUnitRules = {
-    UnitRule{"s", true, "m/s", 1.0},         // dobapc's sliding surface, eq. (14); the paper quotes m/s
-    UnitRule{"b_hat", true, "N·m·s", 1.0},   // B̂
+    UnitRule{"s_mps", true, "m/s", 1.0},     // dobapc's sliding surface, eq. (14); the paper quotes m/s
+    UnitRule{"_n_m_s", false, "N·m·s", 1.0},  // B̂
+    UnitRule{"_m_s", false, "m·s", 1.0},      // PID's integral of the error
     UnitRule{"_mps", false, "mm/s", 1e3},
     UnitRule{"_m", false, "mm", 1e3},
     UnitRule{"_pa", false, "bar", 1e-5},

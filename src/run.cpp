@@ -2,17 +2,30 @@
 
 namespace cats {
 
-RunOutput run_scenario(const Scenario& scenario, const std::string& controller, const ProgressFn& progress) {
+RunOutput run_scenario(const Scenario& scenario, const std::string& controller, const RunOptions& options) {
   const auto plant = make_plant(scenario);
   const auto ctrl = make_controller(scenario, controller);
+  SpecContext context{scenario.reduced.tank_pressure_pa, scenario.reduced.supply_pressure_pa, true, 0.0,
+                      scenario.sim.duration_s};
+  MetricsAccumulator metrics(scenario.sim);
+  SpecAccumulator spec(scenario.spec, context);
+  TrajectoryRecorder recorder;
+  FanOut rows({&metrics, &spec});
+  if (options.keep_trajectory) rows.add(recorder);
+  if (options.sink != nullptr) rows.add(*options.sink);
   RunOutput out;
   out.controller = controller;
-  out.result = simulate(*plant, *ctrl, scenario.reference_m, scenario.sim, progress);
-  out.metrics = compute_metrics(out.result.trajectory, kBaseColumns, scenario.sim);
-  const SpecContext context{scenario.reduced.tank_pressure_pa, scenario.reduced.supply_pressure_pa, out.result.complete,
-                            out.result.end_time_s, scenario.sim.duration_s};
-  out.spec = evaluate_spec(out.result.trajectory, out.metrics, scenario.sim, scenario.spec, context);
+  out.result = simulate(*plant, *ctrl, scenario.reference_m, scenario.sim, rows, options.progress);
+  if (options.keep_trajectory) out.result.trajectory = std::move(recorder.trajectory());
+  out.metrics = metrics.metrics();
+  context.complete = out.result.complete;
+  context.end_time_s = out.result.end_time_s;
+  out.spec = evaluate_spec(spec, out.metrics, scenario.sim, scenario.spec, context);
   return out;
+}
+
+RunOutput run_scenario(const Scenario& scenario, const std::string& controller, const ProgressFn& progress) {
+  return run_scenario(scenario, controller, RunOptions{true, nullptr, progress});
 }
 
 std::vector<RunOutput> compare_controllers(const Scenario& scenario, const std::vector<std::string>& controllers,

@@ -169,13 +169,7 @@ void validate_sweep(const SweepSpec& spec) {
 }
 
 std::vector<std::string> metric_names(const Scenario& scenario, const std::string& controller) {
-  const auto ctrl = make_controller(scenario, controller);
-  Trajectory empty;
-  empty.columns = {"t_s", "xd_m", "x_m", "v_mps", "p1_pa", "p2_pa", "u_v", "load_torque_nm", "error_m"};
-  for (auto name : ctrl->signal_names()) empty.columns.emplace_back(name);
-  std::vector<std::string> names;
-  for (const auto& [name, value] : compute_metrics(empty, kBaseColumns, scenario.sim)) names.push_back(name);
-  return names;
+  return cats::metric_names(trajectory_columns(*make_controller(scenario, controller)), kBaseColumns);
 }
 
 std::vector<SweepRow> run_sweep(const SweepSpec& spec, unsigned jobs, const SweepProgressFn& progress) {
@@ -219,7 +213,7 @@ std::vector<SweepRow> run_sweep(const SweepSpec& spec, unsigned jobs, const Swee
           Scenario& sc = *loaded;
           sc.seed = row.seed;
           sc.sim.sampling.seed = row.seed;
-          RunOutput out = run_scenario(sc, row.controller);
+          RunOutput out = run_scenario(sc, row.controller, RunOptions{false, nullptr, {}});  // metrics only
           row.ran = true;
           row.complete = out.result.complete;
           row.error = out.result.error;

@@ -55,7 +55,7 @@ TEST(CliCompare, PaperComparisonWritesRunsTableAndFigures) {
     EXPECT_TRUE(fs::exists(dir / c / "metrics.json")) << c;
   }
   const std::string dob = header(dir / "dobapc" / "trajectory.csv");
-  for (const char* col : {"t_s", "x_m", "u_v", ",s,", "y3_pa", "v_hat_mps", "t_hat_nm", "b_hat"}) {
+  for (const char* col : {"t_s", "x_m", "u_v", ",s_mps,", "y3_pa", "v_hat_mps", "t_hat_nm", "b_hat_n_m_s"}) {
     EXPECT_NE(dob.find(col), std::string::npos) << col << " missing from " << dob;
   }
   // The paper's claim, on eq. (7): the PID error is more than twice dobapc's.

@@ -51,7 +51,7 @@ class OracleDobapc final : public Controller {
   std::span<const std::string_view> signal_names() const noexcept override { return inner_.signal_names(); }
   void signals(std::span<const double> xc, const Measurement& y, const Reference& r,
                std::span<double> out) const noexcept override {
-    Dobapc::write_signals(terms(xc, y, r), xc, out);
+    Dobapc::write_signals(terms(xc, y, r), out);
   }
 
  private:
@@ -71,8 +71,8 @@ std::vector<double> lyapunov_v3(const Trajectory& tr, const DobapcParams& p, dou
   for (std::size_t i = 0; i < tr.rows(); ++i) {
     const double xt = tr.at(i, tr.column("v_tilde_mps"));
     const double tt = tr.at(i, tr.column("load_torque_nm")) - tr.at(i, tr.column("t_hat_nm"));
-    const double bt = damping - tr.at(i, tr.column("b_hat"));
-    const double s = tr.at(i, tr.column("s"));
+    const double bt = damping - tr.at(i, tr.column("b_hat_n_m_s"));
+    const double s = tr.at(i, tr.column("s_mps"));
     const double z = tr.at(i, tr.column("z3_pa"));
     v.push_back(0.5 * xt * xt + 0.5 * tt * tt / p.beta1 + 0.5 * bt * bt / p.beta2 + 0.5 * s * s / p.beta3 +
                 0.5 * z * z / p.beta4);

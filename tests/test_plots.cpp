@@ -143,7 +143,8 @@ TEST(DisplayUnits, MetricsAndColumnsShareOneTable) {
   EXPECT_EQ(display_unit("max_abs_z3_pa").name, "bar");
   EXPECT_EQ(display_unit("max_abs_v_tilde_mps").name, "mm/s");
   EXPECT_EQ(display_unit("max_abs_u_v").name, "V");
-  EXPECT_EQ(display_unit("max_abs_s").name, "m/s");
+  EXPECT_EQ(display_unit("max_abs_s_mps").name, "m/s");
+  EXPECT_EQ(display_unit("b_hat_n_m_s").name, "N·m·s");
   const DisplayUnit torque = engineering_unit("N·m", 2.3e6);
   EXPECT_EQ(torque.name, "MN·m");
   EXPECT_DOUBLE_EQ(2.3e6 * torque.scale, 2.3);

@@ -17,6 +17,7 @@
 
 #include "cats/run.hpp"
 #include "cats/scenario/scenario.hpp"
+#include "cats/sim/columns.hpp"
 #include "support.hpp"
 
 namespace cats {
@@ -29,11 +30,31 @@ nlohmann::json recorded() {
   return nlohmann::json::parse(in);
 }
 
-std::optional<double> metric(const Metrics& m, const std::string& name) {
+// A recorded key under today's name: columns renamed since the recording (docs/columns.md,
+// column_renames()) renamed their metrics max_abs_<column> and max_abs_<column>_after_0p3s.
+std::string renamed(const std::string& key) {
+  for (const ColumnRename& r : column_renames()) {
+    for (const std::string suffix : {"", "_after_0p3s"}) {
+      if (key == "max_abs_" + std::string(r.before) + suffix) return "max_abs_" + std::string(r.now) + suffix;
+    }
+  }
+  return key;
+}
+
+std::optional<double> metric(const Metrics& m, const std::string& recorded_name) {
+  const std::string name = renamed(recorded_name);
   for (const auto& [n, v] : m) {
     if (n == name) return v;
   }
   return std::nullopt;
+}
+
+TEST(ShippedMetricsFile, RenamedMetricsMapToTodaysNames) {
+  EXPECT_EQ(renamed("max_abs_s"), "max_abs_s_mps");
+  EXPECT_EQ(renamed("max_abs_s_after_0p3s"), "max_abs_s_mps_after_0p3s");
+  EXPECT_EQ(renamed("max_abs_b_hat"), "max_abs_b_hat_n_m_s");
+  EXPECT_EQ(renamed("max_abs_b_hat_after_0p3s"), "max_abs_b_hat_n_m_s_after_0p3s");
+  EXPECT_EQ(renamed("max_abs_v_hat_mps"), "max_abs_v_hat_mps");
 }
 
 class ShippedMetrics : public ::testing::TestWithParam<std::string> {};

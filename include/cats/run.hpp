@@ -4,6 +4,7 @@
 #include <vector>
 
 #include "cats/scenario/scenario.hpp"
+#include "cats/sim/columns.hpp"
 #include "cats/sim/metrics.hpp"
 #include "cats/sim/spec.hpp"
 
@@ -16,10 +17,17 @@ struct RunOutput {
   SpecResult spec;  // the run judged by the scenario's [spec] (docs/spec.md)
 };
 
-// Number of trajectory columns before the controller's own signals.
-inline constexpr std::size_t kBaseColumns = 9;
+struct RunOptions {
+  // Keep every row in RunOutput::result.trajectory (memory grows with the duration); without it
+  // the metrics and the spec are computed online, in constant memory.
+  bool keep_trajectory = true;
+  RowSink* sink = nullptr;  // also gets every row, e.g. a CsvTrajectoryWriter; its end() may throw
+  ProgressFn progress;
+};
 
 // controller: any registered name (registry.hpp), a library user's included.
+[[nodiscard]] RunOutput run_scenario(const Scenario& scenario, const std::string& controller,
+                                     const RunOptions& options);
 [[nodiscard]] RunOutput run_scenario(const Scenario& scenario, const std::string& controller,
                                      const ProgressFn& progress = {});
 

@@ -218,8 +218,7 @@ void Adrc::advance(std::span<double> xc, const Measurement& y, const Reference& 
 void Adrc::signals(std::span<const double> xc, const Measurement& y, const Reference& /*r*/,
                    std::span<double> out) const noexcept {
   out[0] = y.x_m - xc[0];
-  out[1] = xc[3];
-  out[2] = -xc[3] / p_.b0_mps3_per_v;
+  out[1] = -xc[3] / p_.b0_mps3_per_v;
 }
 
 }  // namespace cats

@@ -249,17 +249,21 @@ void Dobapc::advance(std::span<double> xc, const Measurement& y, const Reference
 
 void Dobapc::signals(std::span<const double> xc, const Measurement& y, const Reference& r,
                      std::span<double> out) const noexcept {
-  write_signals(terms(xc, y, r), xc, out);
+  write_signals(terms(xc, y, r), out);
 }
 
-void Dobapc::write_signals(const Terms& k, std::span<const double> xc, std::span<double> out) noexcept {
+double Dobapc::command_and_signals(std::span<const double> xc, const Measurement& y, const Reference& r,
+                                   std::span<double> out) const noexcept {
+  const Terms k = terms(xc, y, r);
+  write_signals(k, out);
+  return k.u_v;
+}
+
+void Dobapc::write_signals(const Terms& k, std::span<double> out) noexcept {
   out[0] = k.s;
   out[1] = k.y3;
   out[2] = k.z3;
-  out[3] = xc[0];
-  out[4] = k.x2_tilde;
-  out[5] = xc[1];
-  out[6] = xc[2];
+  out[3] = k.x2_tilde;
 }
 
 }  // namespace cats

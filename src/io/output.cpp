@@ -69,9 +69,12 @@ fs::path make_unique_dir(const fs::path& target, std::string_view what) {
 
 }  // namespace
 
+constexpr std::size_t kChunk = 1 << 20;
+
 FileWriter::FileWriter(fs::path file) : file_(std::move(file)) {
   fd_ = retry([&] { return ::open(file_.c_str(), O_WRONLY | O_CREAT | O_TRUNC | O_CLOEXEC, 0666); });
   if (fd_ < 0) throw OutputError(file_, "cannot create", errno);
+  buffer_.reserve(kChunk);
 }
 
 FileWriter::~FileWriter() {
@@ -79,22 +82,42 @@ FileWriter::~FileWriter() {
 }
 
 void FileWriter::append(std::string_view text) {
-  constexpr std::size_t kChunk = 1 << 20;
   buffer_.append(text);
   if (buffer_.size() >= kChunk) flush_buffer();
 }
 
-void FileWriter::flush_buffer() {
+void FileWriter::append_deferred(std::string_view text) noexcept {
+  if (deferred_errno_ != 0) return;
+  if (buffer_.size() + text.size() > buffer_.capacity()) {
+    deferred_errno_ = write_out(buffer_);
+    buffer_.clear();
+    if (deferred_errno_ != 0) return;
+  }
+  if (text.size() > buffer_.capacity()) {
+    deferred_errno_ = write_out(text);
+  } else {
+    buffer_.append(text);  // within the capacity: no allocation
+  }
+}
+
+int FileWriter::write_out(std::string_view text) noexcept {
   std::size_t done = 0;
-  while (done < buffer_.size()) {
-    const ssize_t n = retry([&] { return ::write(fd_, buffer_.data() + done, buffer_.size() - done); });
-    if (n < 0) throw OutputError(file_, "write failed", errno);
+  while (done < text.size()) {
+    const ssize_t n = retry([&] { return ::write(fd_, text.data() + done, text.size() - done); });
+    if (n < 0) return errno;
     done += static_cast<std::size_t>(n);
   }
+  return 0;
+}
+
+void FileWriter::flush_buffer() {
+  const int e = write_out(buffer_);
   buffer_.clear();
+  if (e != 0) throw OutputError(file_, "write failed", e);
 }
 
 void FileWriter::close() {
+  if (deferred_errno_ != 0) throw OutputError(file_, "write failed", deferred_errno_);
   flush_buffer();
   if (::fsync(fd_) != 0) throw OutputError(file_, "fsync failed", errno);
   const int fd = fd_;

@@ -8,7 +8,6 @@
 #include <system_error>
 
 #include <fmt/format.h>
-#include <fmt/ranges.h>
 #include <nlohmann/json.hpp>
 
 #include "cats/names.hpp"
@@ -34,27 +33,8 @@ void write_file_atomic(const std::filesystem::path& file, const std::string& tex
 }
 
 void write_trajectory_csv(const std::filesystem::path& file, const Trajectory& trajectory, std::string_view incomplete) {
-  FileWriter out(file);
-  out.append(fmt::format("{}\n", fmt::join(trajectory.columns, ",")));
-  const std::size_t cols = trajectory.columns.size();
-  std::string line;
-  for (std::size_t r = 0; r < trajectory.rows(); ++r) {
-    line.clear();
-    for (std::size_t c = 0; c < cols; ++c) {
-      // Shortest representation that reads back to the same double: bit-identical reruns.
-      fmt::format_to(std::back_inserter(line), "{}{}", c ? "," : "", trajectory.at(r, c));
-    }
-    line += '\n';
-    out.append(line);
-  }
-  if (!incomplete.empty()) {
-    std::string why(incomplete);
-    for (char& ch : why) {
-      if (ch == '\n' || ch == '\r') ch = ' ';
-    }
-    out.append(fmt::format("{} {}\n", kIncompleteMarker, why));
-  }
-  out.close();
+  CsvTrajectoryWriter out(file);
+  replay(trajectory, out, {incomplete.empty(), false, incomplete, 0.0});
 }
 
 std::string metrics_json(const Scenario& scenario, const RunOutput& run) {
@@ -87,10 +67,26 @@ std::string metrics_json(const Scenario& scenario, const RunOutput& run) {
   return j.dump(2) + "\n";
 }
 
-void write_run(const std::filesystem::path& dir, const Scenario& scenario, const RunOutput& run) {
+namespace {
+void create_folder(const std::filesystem::path& dir) {
   std::error_code ec;
   std::filesystem::create_directories(dir, ec);
   if (ec) throw OutputError(dir, "cannot create the folder", ec.value());
+}
+}  // namespace
+
+RunOutput run_into(const std::filesystem::path& dir, const Scenario& scenario, const std::string& controller,
+                   RunOptions options) {
+  create_folder(dir);
+  CsvTrajectoryWriter csv(dir / "trajectory.csv");
+  options.sink = &csv;
+  RunOutput out = run_scenario(scenario, controller, options);
+  write_file(dir / "metrics.json", metrics_json(scenario, out));
+  return out;
+}
+
+void write_run(const std::filesystem::path& dir, const Scenario& scenario, const RunOutput& run) {
+  create_folder(dir);
   const std::string incomplete = run.result.complete ? std::string() : run.result.error.empty() ? "stopped early" : run.result.error;
   write_trajectory_csv(dir / "trajectory.csv", run.result.trajectory, incomplete);
   write_file(dir / "metrics.json", metrics_json(scenario, run));

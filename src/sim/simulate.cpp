@@ -15,26 +15,11 @@
 #include <sunlinsol/sunlinsol_dense.h>
 #include <sunmatrix/sunmatrix_dense.h>
 
+#include "output_row.hpp"
+
 namespace cats {
 namespace odeint = boost::numeric::odeint;
 using State = std::vector<double>;
-
-std::size_t Trajectory::column(std::string_view name) const {
-  const auto it = std::find(columns.begin(), columns.end(), name);
-  if (it == columns.end()) throw std::out_of_range(fmt::format("no column '{}' in trajectory", name));
-  return static_cast<std::size_t>(it - columns.begin());
-}
-
-bool Trajectory::has_column(std::string_view name) const noexcept {
-  return std::find(columns.begin(), columns.end(), name) != columns.end();
-}
-
-std::vector<double> Trajectory::column_values(std::string_view name) const {
-  const std::size_t c = column(name);
-  std::vector<double> out(rows());
-  for (std::size_t r = 0; r < out.size(); ++r) out[r] = at(r, c);
-  return out;
-}
 
 namespace {
 std::atomic<int> g_stop_signal{0};
@@ -332,19 +317,10 @@ void validate(const SimulationSettings& s) {
   within(s.duration_s / (rk4 ? s.integrator.step_s : s.integrator.max_step_s), s.limits.max_steps, "steps");
 }
 
-std::vector<double> output_times(double duration, double period) {
-  std::vector<double> times;
-  const auto n = static_cast<std::size_t>(std::floor(duration / period * (1.0 + 1e-12)));
-  times.reserve(n + 2);
-  for (std::size_t m = 0; m <= n; ++m) times.push_back(std::min(static_cast<double>(m) * period, duration));
-  if (times.back() < duration * (1.0 - 1e-12)) times.push_back(duration);
-  return times;
-}
-
 }  // namespace
 
 SimulationResult simulate(const Plant& plant, const Controller& controller, const Signal& reference_m,
-                          const SimulationSettings& settings, const ProgressFn& progress) {
+                          const SimulationSettings& settings, RowSink& sink, const ProgressFn& progress) {
   validate(settings);
   const auto wall_start = std::chrono::steady_clock::now();
   const bool sampled = settings.mode == ControlMode::sampled;
@@ -366,13 +342,9 @@ SimulationResult simulate(const Plant& plant, const Controller& controller, cons
   for (auto name : plant.state_names()) result.state_names.emplace_back(name);
   for (auto name : controller.state_names()) result.state_names.emplace_back(name);
 
-  Trajectory& traj = result.trajectory;
-  traj.columns = {"t_s", "xd_m", "x_m", "v_mps", "p1_pa", "p2_pa", "u_v", "load_torque_nm", "error_m"};
-  const auto signal_names = controller.signal_names();
-  for (auto name : signal_names) traj.columns.emplace_back(name);
-  const std::vector<double> outputs = output_times(settings.duration_s, settings.output_period_s);
-  traj.values.reserve(outputs.size() * traj.columns.size());
-  std::vector<double> signal_values(signal_names.size());
+  const OutputGrid outputs(settings.duration_s, settings.output_period_s);
+  RowEmitter emitter(loop, sampled ? &sampled_state : nullptr, sink);
+  emitter.begin(outputs.size());
 
   Run run(system, settings);
   run.set_names(result.state_names);
@@ -404,11 +376,9 @@ SimulationResult simulate(const Plant& plant, const Controller& controller, cons
     Measurement y{};
     Measurement y_sensed{};
     Reference r{};
-    if (at_sample || at_output) {
+    if (at_sample) {
       y = plant.measure(t, xp);
       r = reference_at(reference_m, t);
-    }
-    if (at_sample) {
       y_sensed = io.sense(sampled_state, y);
       u_sample_v = limit_command(controller.sampled_command(xc_const, y_sensed, r, ts), settings.command_limit_v);
       if (!run.command_finite(t, u_sample_v, z)) {
@@ -419,12 +389,7 @@ SimulationResult simulate(const Plant& plant, const Controller& controller, cons
     }
     if (sampled && io.apply_due(sampled_state, t + eps)) run.discontinuity();
     if (at_output) {
-      const double u = sampled ? sampled_state.held_u_v : loop.applied_command(t, z);
-      controller.signals(xc_const, y, r, signal_values);
-      for (double v : {t, r.x_m, y.x_m, y.v_mps, y.p1_pa, y.p2_pa, u, plant.load_torque_nm(t), y.x_m - r.x_m}) {
-        traj.values.push_back(v);
-      }
-      traj.values.insert(traj.values.end(), signal_values.begin(), signal_values.end());
+      emitter.emit(t, z);
       ++next_output;
       if (progress) progress(t / settings.duration_s);
     }
@@ -458,6 +423,15 @@ SimulationResult simulate(const Plant& plant, const Controller& controller, cons
   result.final_state = z;
   result.steps = run.steps();
   result.wall_time_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - wall_start).count();
+  emitter.end({result.complete, result.interrupted, result.error, result.end_time_s});
+  return result;
+}
+
+SimulationResult simulate(const Plant& plant, const Controller& controller, const Signal& reference_m,
+                          const SimulationSettings& settings, const ProgressFn& progress) {
+  TrajectoryRecorder recorder;
+  SimulationResult result = simulate(plant, controller, reference_m, settings, recorder, progress);
+  result.trajectory = std::move(recorder.trajectory());
   return result;
 }
 

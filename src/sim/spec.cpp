@@ -4,6 +4,8 @@
 #include <cmath>
 #include <limits>
 
+#include <stdexcept>
+
 #include <fmt/format.h>
 
 namespace cats {
@@ -65,6 +67,10 @@ std::vector<std::pair<std::string, double>> spec_values(const Trajectory& trajec
       excursion = std::max({excursion, pt - p, p - ps});
     }
   }
+  return spec_values_of(max_e, excursion, metrics);
+}
+
+std::vector<std::pair<std::string, double>> spec_values_of(double max_e, double excursion, const Metrics& metrics) {
   return {
       {"max_abs_error_after_settle_m", max_e},
       {"rms_error_m", metric_or_nan(metrics, "rms_error_m")},
@@ -79,13 +85,23 @@ std::vector<std::pair<std::string, double>> spec_values(const Trajectory& trajec
 
 SpecResult evaluate_spec(const Trajectory& trajectory, const Metrics& metrics, const SimulationSettings& settings,
                          const SpecLimits& limits, const SpecContext& context) {
+  return judge(spec_values(trajectory, metrics, limits, context), settings, limits, context);
+}
+
+SpecResult evaluate_spec(const SpecAccumulator& rows, const Metrics& metrics, const SimulationSettings& settings,
+                         const SpecLimits& limits, const SpecContext& context) {
+  return judge(spec_values_of(rows.max_abs_error_after_settle_m(), rows.pressure_excursion_pa(), metrics), settings,
+               limits, context);
+}
+
+SpecResult judge(const std::vector<std::pair<std::string, double>>& values, const SimulationSettings& settings,
+                 const SpecLimits& limits, const SpecContext& context) {
   SpecResult r;
   if (!context.complete) {
     r.violations.push_back({"complete", kNaN, context.end_time_s});
     const double missing = context.duration_s > 0.0 ? std::clamp(1.0 - context.end_time_s / context.duration_s, 0.0, 1.0) : 1.0;
     r.violation += 1.0 + missing;
   }
-  const auto values = spec_values(trajectory, metrics, limits, context);
   for (std::size_t i = 0; i < spec_keys().size(); ++i) {
     const SpecKey& k = spec_keys()[i];
     const std::optional<double>& limit = limits.*k.limit;
@@ -105,6 +121,38 @@ SpecResult evaluate_spec(const Trajectory& trajectory, const Metrics& metrics, c
   }
   r.pass = r.violations.empty();
   return r;
+}
+
+SpecAccumulator::SpecAccumulator(const SpecLimits& limits, const SpecContext& context)
+    : settle_time_s_(limits.settle_time_s), pt_(context.tank_pressure_pa), ps_(context.supply_pressure_pa) {}
+
+void SpecAccumulator::begin(std::span<const std::string> columns, std::size_t /*expected_rows*/) {
+  auto find = [&](std::string_view name) {
+    const auto it = std::find(columns.begin(), columns.end(), name);
+    if (it == columns.end()) throw std::out_of_range(fmt::format("no column '{}' for the spec", name));
+    return static_cast<std::size_t>(it - columns.begin());
+  };
+  t_col_ = find("t_s");
+  e_col_ = find("error_m");
+  p1_col_ = find("p1_pa");
+  p2_col_ = find("p2_pa");
+  seen_ = false;
+  max_e_ = kNaN;
+  excursion_ = kNaN;
+}
+
+void SpecAccumulator::row(std::span<const double> v) noexcept {
+  // spec_values' loop, row by row.
+  if (!seen_) excursion_ = 0.0;  // over no rows it stays NaN
+  seen_ = true;
+  if (v[t_col_] >= settle_time_s_) {
+    const double e = std::abs(v[e_col_]);
+    max_e_ = std::isnan(max_e_) ? e : std::max(max_e_, e);
+  }
+  for (const std::size_t c : {p1_col_, p2_col_}) {
+    const double p = v[c];
+    excursion_ = std::max({excursion_, pt_ - p, p - ps_});
+  }
 }
 
 std::string violated_keys(const SpecResult& result, std::string_view separator) {

@@ -91,8 +91,8 @@ class Adrc final : public Controller {
 
   static constexpr std::array<std::string_view, 4> kStateNames{"x_hat_m", "v_hat_mps", "a_hat_mps2", "f_hat_mps3"};
   // x_tilde_m = x1 − z1, the observer's innovation; u_disturbance_v = −z4/b0, the part of u
-  // that cancels the estimated total disturbance.
-  static constexpr std::array<std::string_view, 3> kSignalNames{"x_tilde_m", "f_hat_mps3", "u_disturbance_v"};
+  // that cancels the estimated total disturbance (z4 itself is logged as the state f_hat_mps3).
+  static constexpr std::array<std::string_view, 2> kSignalNames{"x_tilde_m", "u_disturbance_v"};
 
   // Throws std::invalid_argument listing every problem of params.validate().
   explicit Adrc(AdrcParams params);

@@ -74,10 +74,20 @@ class Controller {
   virtual void advance(std::span<double> xc, const Measurement& y, const Reference& r,
                        double u_applied_v, double period_s) const noexcept;
 
-  // Internal signals for logging (e.g. the sliding surface); names carry units.
+  // Derived quantities for logging (e.g. the sliding surface), never the memory states themselves:
+  // the simulator logs those under state_names() (cats/sim/columns.hpp). Names carry units.
   [[nodiscard]] virtual std::span<const std::string_view> signal_names() const noexcept { return {}; }
   virtual void signals(std::span<const double> /*xc*/, const Measurement& /*y*/, const Reference& /*r*/,
                        std::span<double> /*out*/) const noexcept {}
+
+  // Continuous mode at an output instant: command() (before the limit) and signals() of the same
+  // instant. The default calls both; a controller whose two share their work overrides it to
+  // compute that once.
+  [[nodiscard]] virtual double command_and_signals(std::span<const double> xc, const Measurement& y,
+                                                   const Reference& r, std::span<double> out) const noexcept {
+    signals(xc, y, r, out);
+    return command(xc, y, r);
+  }
 };
 
 inline double Controller::limited_command_and_derivative(std::span<const double> xc, const Measurement& y,

@@ -79,9 +79,10 @@ struct DobapcParams {
 
 class Dobapc final : public Controller {
  public:
-  static constexpr std::array<std::string_view, 3> kStateNames{"x2_hat_mps", "t_hat_nm", "b_hat_n_m_s"};
-  static constexpr std::array<std::string_view, 7> kSignalNames{
-      "s", "y3_pa", "z3_pa", "v_hat_mps", "v_tilde_mps", "t_hat_nm", "b_hat"};
+  // x̂2 (the velocity estimate), T̂, B̂; logged by the simulator under these names.
+  static constexpr std::array<std::string_view, 3> kStateNames{"v_hat_mps", "t_hat_nm", "b_hat_n_m_s"};
+  // s (eq. 14, m/s), y3 (eq. 17), z3 = x3 − y3, x̃2 = x2 − x̂2: derived, not states.
+  static constexpr std::array<std::string_view, 4> kSignalNames{"s_mps", "y3_pa", "z3_pa", "v_tilde_mps"};
 
   // Every intermediate of one evaluation, for logging and for tests that check the equations.
   struct Terms {
@@ -114,9 +115,12 @@ class Dobapc final : public Controller {
   [[nodiscard]] std::span<const std::string_view> signal_names() const noexcept override { return kSignalNames; }
   void signals(std::span<const double> xc, const Measurement& y, const Reference& r,
                std::span<double> out) const noexcept override;
+  // One terms() for both.
+  [[nodiscard]] double command_and_signals(std::span<const double> xc, const Measurement& y, const Reference& r,
+                                           std::span<double> out) const noexcept override;
 
   // The kSignalNames values of one evaluation.
-  static void write_signals(const Terms& k, std::span<const double> xc, std::span<double> out) noexcept;
+  static void write_signals(const Terms& k, std::span<double> out) noexcept;
 
   // The continuous law's terms; gain_ratio = α_d/α (observer_gain_ratio) gives the zoh law's.
   [[nodiscard]] Terms terms(std::span<const double> xc, const Measurement& y, const Reference& r,

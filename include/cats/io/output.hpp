@@ -38,14 +38,19 @@ class FileWriter {
   FileWriter& operator=(const FileWriter&) = delete;
 
   void append(std::string_view text);
-  // Writes what is buffered, fsyncs and closes; throws OutputError.
+  // For hot paths: never throws and, for pieces shorter than the buffer (1 MiB), never
+  // allocates. A failure is recorded, what follows is dropped, and close() reports it.
+  void append_deferred(std::string_view text) noexcept;
+  // Writes what is buffered, fsyncs and closes; throws OutputError (also for a deferred failure).
   void close();
 
  private:
   void flush_buffer();
+  [[nodiscard]] int write_out(std::string_view text) noexcept;  // 0 or errno
   std::filesystem::path file_;
   int fd_ = -1;
   std::string buffer_;
+  int deferred_errno_ = 0;
 };
 
 // Writes text to file (open, write, fsync, close, each checked); throws OutputError.

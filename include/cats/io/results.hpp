@@ -5,14 +5,11 @@
 #include <string>
 #include <string_view>
 
+#include "cats/io/csv_writer.hpp"
 #include "cats/io/output.hpp"
 #include "cats/run.hpp"
 
 namespace cats {
-
-// The last line of a CSV that cats wrote for a run that did not finish (diverged or
-// interrupted): "# incomplete: <why>". The scenario loader refuses such a file as a table.
-inline constexpr std::string_view kIncompleteMarker = "# incomplete:";
 
 // Header, then one row per output instant; when incomplete is not empty, a last line
 // "# incomplete: <incomplete>". Throws OutputError.
@@ -23,8 +20,15 @@ void write_trajectory_csv(const std::filesystem::path& file, const Trajectory& t
 // step count.
 [[nodiscard]] std::string metrics_json(const Scenario& scenario, const RunOutput& run);
 
-// Writes dir/trajectory.csv and dir/metrics.json, creating dir. Throws OutputError.
+// Writes dir/trajectory.csv and dir/metrics.json of a run that kept its trajectory, creating dir.
+// Throws OutputError.
 void write_run(const std::filesystem::path& dir, const Scenario& scenario, const RunOutput& run);
+
+// Runs the scenario with its rows streamed into dir/trajectory.csv as they are computed, then
+// writes dir/metrics.json; creates dir. Memory does not grow with the duration unless
+// options.keep_trajectory. Throws OutputError (after the run, for a write that failed during it).
+[[nodiscard]] RunOutput run_into(const std::filesystem::path& dir, const Scenario& scenario,
+                                 const std::string& controller, RunOptions options);
 
 // Writes text to file through a uniquely named temporary file and a rename, every step checked
 // and fsynced; throws OutputError. Inside an OutputTransaction's folder write_file is enough.

@@ -7,6 +7,7 @@
 
 #include "cats/sim/closed_loop.hpp"
 #include "cats/sim/sampling.hpp"
+#include "cats/sim/sink.hpp"
 
 namespace cats {
 
@@ -44,25 +45,12 @@ struct SimulationSettings {
   WorkLimits limits;
 };
 
-// A table of samples: named columns, row-major values.
-struct Trajectory {
-  std::vector<std::string> columns;
-  std::vector<double> values;
-
-  [[nodiscard]] std::size_t rows() const noexcept { return columns.empty() ? 0 : values.size() / columns.size(); }
-  [[nodiscard]] double at(std::size_t row, std::size_t col) const noexcept { return values[row * columns.size() + col]; }
-  // Index of a column by name; throws std::out_of_range if absent.
-  [[nodiscard]] std::size_t column(std::string_view name) const;
-  [[nodiscard]] bool has_column(std::string_view name) const noexcept;
-  [[nodiscard]] std::vector<double> column_values(std::string_view name) const;
-};
-
 struct SimulationResult {
   bool complete = false;
   bool interrupted = false;   // stopped by request_stop() (then complete is false)
   std::string error;          // why the run stopped early (empty when complete)
   double end_time_s = 0.0;    // the last time reached
-  Trajectory trajectory;
+  Trajectory trajectory;      // every row; empty when the rows went to a RowSink instead
   std::vector<std::string> state_names;
   std::vector<double> final_state;  // closed-loop state z at end_time_s
   double wall_time_s = 0.0;
@@ -83,6 +71,13 @@ void clear_stop() noexcept;
 // Runs plant and controller in closed loop. Never throws for a diverging run: the result then
 // has complete = false and an error that names the time and the state. Throws
 // std::invalid_argument for settings that break the contract (non-positive periods).
+// The rows (columns.hpp) go to sink as they are computed: begin(), row() at every output instant,
+// end() with how the run ended (which may throw, e.g. OutputError from a file sink); the result's
+// trajectory stays empty, and memory does not grow with the run's duration.
+[[nodiscard]] SimulationResult simulate(const Plant& plant, const Controller& controller,
+                                        const Signal& reference_m, const SimulationSettings& settings,
+                                        RowSink& sink, const ProgressFn& progress = {});
+// The same, every row kept in the result's trajectory.
 [[nodiscard]] SimulationResult simulate(const Plant& plant, const Controller& controller,
                                         const Signal& reference_m, const SimulationSettings& settings,
                                         const ProgressFn& progress = {});

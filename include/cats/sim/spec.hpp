@@ -3,7 +3,9 @@
 // scenario, docs/spec.md). Each limit is an upper bound on the value of the same name, computed
 // from the run's trajectory; a limit can be switched off ("off" in TOML, std::nullopt here).
 #include <array>
+#include <limits>
 #include <optional>
+#include <span>
 #include <string>
 #include <string_view>
 #include <vector>
@@ -76,9 +78,41 @@ struct SpecContext {
                                                                       const SpecLimits& limits,
                                                                       const SpecContext& context);
 
+// The same from the two values that are not metrics.
+[[nodiscard]] std::vector<std::pair<std::string, double>> spec_values_of(double max_abs_error_after_settle_m,
+                                                                         double pressure_excursion_pa,
+                                                                         const Metrics& metrics);
+
+// spec_values()' own values (those that are not metrics), computed online, row by row, in
+// constant memory; they equal spec_values() of the same rows bit for bit.
+class SpecAccumulator final : public RowSink {
+ public:
+  SpecAccumulator(const SpecLimits& limits, const SpecContext& context);  // settle time, Pt and Ps
+  void begin(std::span<const std::string> columns, std::size_t expected_rows) override;
+  void row(std::span<const double> values) noexcept override;
+  void end(const RunEnd& /*how*/) override {}
+  [[nodiscard]] double max_abs_error_after_settle_m() const noexcept { return max_e_; }
+  [[nodiscard]] double pressure_excursion_pa() const noexcept { return excursion_; }
+
+ private:
+  double settle_time_s_, pt_, ps_;
+  std::size_t t_col_ = 0, e_col_ = 0, p1_col_ = 0, p2_col_ = 0;
+  bool seen_ = false;
+  double max_e_ = std::numeric_limits<double>::quiet_NaN();
+  double excursion_ = std::numeric_limits<double>::quiet_NaN();
+};
+
+// The run judged: from a recorded trajectory, or from the rows as they came.
 [[nodiscard]] SpecResult evaluate_spec(const Trajectory& trajectory, const Metrics& metrics,
                                        const SimulationSettings& settings, const SpecLimits& limits,
                                        const SpecContext& context);
+[[nodiscard]] SpecResult evaluate_spec(const SpecAccumulator& rows, const Metrics& metrics,
+                                       const SimulationSettings& settings, const SpecLimits& limits,
+                                       const SpecContext& context);
+// The verdict on the values spec_values() gives.
+[[nodiscard]] SpecResult judge(const std::vector<std::pair<std::string, double>>& values,
+                               const SimulationSettings& settings, const SpecLimits& limits,
+                               const SpecContext& context);
 
 // "max_abs_error_after_settle_m, saturated_fraction" (the violated keys), or "" when passing.
 [[nodiscard]] std::string violated_keys(const SpecResult& result, std::string_view separator = ", ");
