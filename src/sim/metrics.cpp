@@ -112,14 +112,9 @@ MetricsAccumulator::MetricsAccumulator(const SimulationSettings& settings, std::
 
 void MetricsAccumulator::begin(std::span<const std::string> columns, std::size_t /*expected_rows*/) {
   columns_.assign(columns.begin(), columns.end());
-  auto find = [&](std::string_view name) {
-    const auto it = std::find(columns_.begin(), columns_.end(), name);
-    if (it == columns_.end()) throw std::out_of_range(fmt::format("no column '{}' for the metrics", name));
-    return static_cast<std::size_t>(it - columns_.begin());
-  };
-  t_col_ = find("t_s");
-  e_col_ = find("error_m");
-  u_col_ = find("u_v");
+  t_col_ = column_index(columns, "t_s");
+  e_col_ = column_index(columns, "error_m");
+  u_col_ = column_index(columns, "u_v");
   sums_ = MetricSums{};
   sig_.assign(columns_.size() - first_, RunningStats{});
   sig_settled_.assign(columns_.size() - first_, RunningStats{});

@@ -8,11 +8,13 @@
 
 namespace cats {
 
-std::size_t Trajectory::column(std::string_view name) const {
+std::size_t column_index(std::span<const std::string> columns, std::string_view name) {
   const auto it = std::find(columns.begin(), columns.end(), name);
   if (it == columns.end()) throw std::out_of_range(fmt::format("no column '{}' in trajectory", name));
   return static_cast<std::size_t>(it - columns.begin());
 }
+
+std::size_t Trajectory::column(std::string_view name) const { return column_index(columns, name); }
 
 bool Trajectory::has_column(std::string_view name) const noexcept {
   return std::find(columns.begin(), columns.end(), name) != columns.end();

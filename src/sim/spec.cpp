@@ -4,8 +4,6 @@
 #include <cmath>
 #include <limits>
 
-#include <stdexcept>
-
 #include <fmt/format.h>
 
 namespace cats {
@@ -127,15 +125,10 @@ SpecAccumulator::SpecAccumulator(const SpecLimits& limits, const SpecContext& co
     : settle_time_s_(limits.settle_time_s), pt_(context.tank_pressure_pa), ps_(context.supply_pressure_pa) {}
 
 void SpecAccumulator::begin(std::span<const std::string> columns, std::size_t /*expected_rows*/) {
-  auto find = [&](std::string_view name) {
-    const auto it = std::find(columns.begin(), columns.end(), name);
-    if (it == columns.end()) throw std::out_of_range(fmt::format("no column '{}' for the spec", name));
-    return static_cast<std::size_t>(it - columns.begin());
-  };
-  t_col_ = find("t_s");
-  e_col_ = find("error_m");
-  p1_col_ = find("p1_pa");
-  p2_col_ = find("p2_pa");
+  t_col_ = column_index(columns, "t_s");
+  e_col_ = column_index(columns, "error_m");
+  p1_col_ = column_index(columns, "p1_pa");
+  p2_col_ = column_index(columns, "p2_pa");
   seen_ = false;
   max_e_ = kNaN;
   excursion_ = kNaN;

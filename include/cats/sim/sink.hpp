@@ -33,6 +33,9 @@ class RowSink {
   virtual void end(const RunEnd& how) = 0;
 };
 
+// Index of a column by name; throws std::out_of_range naming it if absent.
+[[nodiscard]] std::size_t column_index(std::span<const std::string> columns, std::string_view name);
+
 // A table of samples: named columns, row-major values.
 struct Trajectory {
   std::vector<std::string> columns;
