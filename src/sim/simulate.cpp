@@ -12,25 +12,10 @@
 
 #include "cats/sim/integrator.hpp"
 
+#include "output_row.hpp"
+
 namespace cats {
 using State = std::vector<double>;
-
-std::size_t Trajectory::column(std::string_view name) const {
-  const auto it = std::find(columns.begin(), columns.end(), name);
-  if (it == columns.end()) throw std::out_of_range(fmt::format("no column '{}' in trajectory", name));
-  return static_cast<std::size_t>(it - columns.begin());
-}
-
-bool Trajectory::has_column(std::string_view name) const noexcept {
-  return std::find(columns.begin(), columns.end(), name) != columns.end();
-}
-
-std::vector<double> Trajectory::column_values(std::string_view name) const {
-  const std::size_t c = column(name);
-  std::vector<double> out(rows());
-  for (std::size_t r = 0; r < out.size(); ++r) out[r] = at(r, c);
-  return out;
-}
 
 namespace {
 std::atomic<int> g_stop_signal{0};
@@ -67,8 +52,8 @@ struct LoopSystem final : OdeSystem {
 // right-hand side changes there: samples, the plant's breakpoints and delayed commands landing.
 class Scheduler {
  public:
-  Scheduler(std::vector<double> outputs, double sample_period_s, std::vector<double> breaks, double eps)
-      : outputs_(std::move(outputs)), ts_(sample_period_s), breaks_(std::move(breaks)), eps_(eps) {
+  Scheduler(const OutputGrid& outputs, double sample_period_s, std::vector<double> breaks, double eps)
+      : outputs_(outputs), ts_(sample_period_s), breaks_(std::move(breaks)), eps_(eps) {
     std::sort(breaks_.begin(), breaks_.end());
     while (next_break_ < breaks_.size() && breaks_[next_break_] <= 0.0) ++next_break_;
   }
@@ -87,7 +72,7 @@ class Scheduler {
   // The next instant where the right-hand side changes (or the run ends), given the next
   // delayed command's landing time. A delayed command that lands on a sample is applied there.
   [[nodiscard]] double next_stop(double due_s) const {
-    double t_next = outputs_.back();
+    double t_next = outputs_[outputs_.size() - 1];
     if (ts_ > 0.0) t_next = std::min(t_next, static_cast<double>(next_sample_) * ts_);
     if (due_s < t_next - eps_) t_next = due_s;
     if (next_break_ < breaks_.size() && breaks_[next_break_] < t_next - eps_) t_next = breaks_[next_break_];
@@ -103,7 +88,7 @@ class Scheduler {
   [[nodiscard]] std::size_t output_count() const { return outputs_.size(); }
 
  private:
-  std::vector<double> outputs_;
+  OutputGrid outputs_;
   double ts_;  // 0: continuous control
   std::vector<double> breaks_;
   double eps_;
@@ -176,19 +161,10 @@ void validate(const SimulationSettings& s) {
   within(s.duration_s / (rk4 ? s.integrator.step_s : s.integrator.max_step_s), s.limits.max_steps, "steps");
 }
 
-std::vector<double> output_times(double duration, double period) {
-  std::vector<double> times;
-  const auto n = static_cast<std::size_t>(std::floor(duration / period * (1.0 + 1e-12)));
-  times.reserve(n + 2);
-  for (std::size_t m = 0; m <= n; ++m) times.push_back(std::min(static_cast<double>(m) * period, duration));
-  if (times.back() < duration * (1.0 - 1e-12)) times.push_back(duration);
-  return times;
-}
-
 }  // namespace
 
 SimulationResult simulate(const Plant& plant, const Controller& controller, const Signal& reference_m,
-                          const SimulationSettings& settings, const ProgressFn& progress) {
+                          const SimulationSettings& settings, RowSink& sink, const ProgressFn& progress) {
   validate(settings);
   // A controller built without its loop (a library user's Pid(p) with τ = 0, run continuous).
   throw_if_invalid(controller.name(), controller.validate(validation_context(settings)));
@@ -212,33 +188,14 @@ SimulationResult simulate(const Plant& plant, const Controller& controller, cons
   for (auto name : plant.state_names()) result.state_names.emplace_back(name);
   for (auto name : controller.state_names()) result.state_names.emplace_back(name);
 
-  Trajectory& traj = result.trajectory;
-  traj.columns = {"t_s", "xd_m", "x_m", "v_mps", "p1_pa", "p2_pa", "u_v", "load_torque_nm", "error_m"};
-  const auto signal_names = controller.signal_names();
-  for (auto name : signal_names) traj.columns.emplace_back(name);
-  const std::vector<double> outputs = output_times(settings.duration_s, settings.output_period_s);
-  traj.values.reserve(outputs.size() * traj.columns.size());
-  std::vector<double> signal_values(signal_names.size());
+  const OutputGrid outputs(settings.duration_s, settings.output_period_s);
+  RowEmitter emitter(loop, sampled ? &sampled_state : nullptr, sink);
+  emitter.begin(outputs.size());
 
   const auto integrator = make_integrator(system, settings.integrator, scale);
   Outcome outcome(result.state_names);
   const double eps = 1e-9 * std::min(settings.output_period_s, sampled ? ts : settings.output_period_s);
   Scheduler schedule(outputs, sampled ? ts : 0.0, plant.breakpoints_s(), eps);
-
-  // The one place a row is written, at an output instant t_s with the state z there.
-  auto emit = [&](double t_s, std::span<const double> zt, double u_applied_v) {
-    const Measurement y = plant.measure(t_s, loop.plant_part(zt));
-    const Reference r = reference_at(reference_m, t_s);
-    controller.signals(loop.controller_part(zt), y, r, signal_values);
-    for (double v : {t_s, r.x_m, y.x_m, y.v_mps, y.p1_pa, y.p2_pa, u_applied_v, plant.load_torque_nm(t_s), y.x_m - r.x_m}) {
-      traj.values.push_back(v);
-    }
-    traj.values.insert(traj.values.end(), signal_values.begin(), signal_values.end());
-    if (progress) progress(t_s / settings.duration_s);
-  };
-  auto applied = [&](double t_s, std::span<const double> zt) {
-    return sampled ? sampled_state.held_u_v : loop.applied_command(t_s, zt);
-  };
 
   State z_out(n + m);
   double t = 0.0;
@@ -269,8 +226,9 @@ SimulationResult simulate(const Plant& plant, const Controller& controller, cons
     }
     if (sampled && io.apply_due(sampled_state, t + eps)) restart = true;
     if (at_output) {
-      emit(t, z, applied(t, z));
+      emitter.emit(t, z);
       schedule.output_done();
+      if (progress) progress(t / settings.duration_s);
     }
     if (at_sample) {
       std::span<double> xc(z.data() + n, m);
@@ -300,8 +258,9 @@ SimulationResult simulate(const Plant& plant, const Controller& controller, cons
       for (double t_out = schedule.output_inside(integrator->t(), t_stop); !std::isnan(t_out);
            t_out = schedule.output_inside(integrator->t(), t_stop)) {
         integrator->state_at(t_out, z_out);
-        emit(t_out, z_out, applied(t_out, z_out));
+        emitter.emit(t_out, z_out);
         schedule.output_done();
+        if (progress) progress(t_out / settings.duration_s);
       }
     }
     t = integrator->t();
@@ -319,6 +278,15 @@ SimulationResult simulate(const Plant& plant, const Controller& controller, cons
   result.steps = integrator->steps();
   result.rhs_calls = system.calls;
   result.wall_time_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - wall_start).count();
+  emitter.end({result.complete, result.interrupted, result.error, result.end_time_s});
+  return result;
+}
+
+SimulationResult simulate(const Plant& plant, const Controller& controller, const Signal& reference_m,
+                          const SimulationSettings& settings, const ProgressFn& progress) {
+  TrajectoryRecorder recorder;
+  SimulationResult result = simulate(plant, controller, reference_m, settings, recorder, progress);
+  result.trajectory = std::move(recorder.trajectory());
   return result;
 }
 
