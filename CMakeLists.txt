@@ -53,14 +53,33 @@ target_compile_features(cats PUBLIC cxx_std_20)
 target_include_directories(cats PUBLIC
   $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}/include>
   $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
+# Start-up of the cats command (issue 10): on this machine each shared C++ library costs a
+# process about 1-2.5 ms to map and relocate (libstdc++ alone 2.7 ms, bench/results.md). With
+# CATS_SELF_CONTAINED, fmt and toml++ are compiled in (their header-only modes) and SUNDIALS,
+# libstdc++ and libgcc are linked statically, so that the command needs only libc and libm.
+if(CATS_SANITIZE)
+  set(CATS_SELF_CONTAINED_DEFAULT OFF)
+else()
+  set(CATS_SELF_CONTAINED_DEFAULT ON)
+endif()
+option(CATS_SELF_CONTAINED "fmt, toml++ compiled in; SUNDIALS, libstdc++ static in the cats command"
+       ${CATS_SELF_CONTAINED_DEFAULT})
+if(CATS_SELF_CONTAINED)
+  set(CATS_FMT fmt::fmt-header-only)
+  set(CATS_SUNDIALS_KIND static)
+else()
+  set(CATS_FMT fmt::fmt)
+  set(CATS_SUNDIALS_KIND shared)
+endif()
 target_link_libraries(cats
   PUBLIC Eigen3::Eigen Boost::headers
-  PRIVATE fmt::fmt nlohmann_json::nlohmann_json Threads::Threads
-          SUNDIALS::cvode_shared SUNDIALS::nvecserial_shared SUNDIALS::sunlinsoldense_shared
-          SUNDIALS::sunmatrixdense_shared)
-if(CATS_SANITIZE)
+  PRIVATE ${CATS_FMT} nlohmann_json::nlohmann_json Threads::Threads
+          SUNDIALS::cvode_${CATS_SUNDIALS_KIND} SUNDIALS::nvecserial_${CATS_SUNDIALS_KIND}
+          SUNDIALS::sunlinsoldense_${CATS_SUNDIALS_KIND} SUNDIALS::sunmatrixdense_${CATS_SUNDIALS_KIND})
+if(CATS_SANITIZE OR CATS_SELF_CONTAINED)
   # Debian's toml++ is a shared library built without sanitizers: compile the parser into cats
-  # (its header-only mode) so that ASan, UBSan and the fuzzer's coverage see it too.
+  # (its header-only mode) so that ASan, UBSan and the fuzzer's coverage see it too, and so that
+  # the self-contained command does not load it.
   get_target_property(CATS_TOML_INCLUDE tomlplusplus::tomlplusplus INTERFACE_INCLUDE_DIRECTORIES)
   target_include_directories(cats SYSTEM PRIVATE ${CATS_TOML_INCLUDE})
   # and with its own assertions off (src/scenario/toml.hpp says why).
@@ -83,7 +102,10 @@ if(CATS_BUILD_APP)
   file(GLOB CATS_APP_SOURCES CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/app/*.cpp)
   add_executable(cats_cli ${CATS_APP_SOURCES})
   set_target_properties(cats_cli PROPERTIES OUTPUT_NAME cats)
-  target_link_libraries(cats_cli PRIVATE cats::cats CLI11::CLI11 fmt::fmt nlohmann_json::nlohmann_json)
+  target_link_libraries(cats_cli PRIVATE cats::cats CLI11::CLI11 ${CATS_FMT} nlohmann_json::nlohmann_json)
+  if(CATS_SELF_CONTAINED)
+    target_link_options(cats_cli PRIVATE -static-libstdc++ -static-libgcc)
+  endif()
   cats_warnings(cats_cli)
   install(TARGETS cats_cli RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
 endif()

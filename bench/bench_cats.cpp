@@ -1,22 +1,32 @@
 // Timings of the pieces the integrator calls millions of times per run, and of whole runs.
 //
 //   build/bench/bench_cats                               all of them
-//   build/bench/bench_cats --benchmark_filter=Paper      only the scenario runs
+//   build/bench/bench_cats --benchmark_filter=Scenario/  every shipped scenario × controller
+//   build/bench/bench_cats --benchmark_format=json       machine-readable
 //
-// The scenario runs read scenarios/paper.toml from the source tree (CATS_SOURCE_DIR) or from
-// the directory in the environment variable CATS_SCENARIO_DIR.
+// The scenario runs read scenarios/*.toml from the source tree (CATS_SOURCE_DIR) or from the
+// directory in the environment variable CATS_SCENARIO_DIR: one case Scenario/<file>/<controller>
+// for each file and each of pid, dobapc and any other registered controller the file has a
+// section for (the 12 shipped runs of tests/data/shipped_metrics.json, and more if added).
+#include <algorithm>
 #include <array>
 #include <cstdlib>
 #include <filesystem>
+#include <fstream>
+#include <iterator>
 #include <memory>
 #include <string>
 #include <vector>
+
+#include <unistd.h>
 
 #include <benchmark/benchmark.h>
 
 #include "cats/control/dobapc.hpp"
 #include "cats/control/pid.hpp"
+#include "cats/io/results.hpp"
 #include "cats/plant/reduced.hpp"
+#include "cats/registry.hpp"
 #include "cats/run.hpp"
 #include "cats/scenario/scenario.hpp"
 #include "cats/sim/closed_loop.hpp"
@@ -147,7 +157,7 @@ bool load(benchmark::State& state, const char* file, cats::Scenario& scenario) {
   }
 }
 
-// The paper scenario, 10 s, with the given integrator.
+// The paper scenario, 10 s, with the given integrator (its shipped dopri5: Scenario/paper.toml/*).
 void BM_PaperScenario(benchmark::State& state, const std::string& controller, cats::IntegratorMethod method) {
   cats::Scenario scenario;
   if (!load(state, "paper.toml", scenario)) return;
@@ -157,11 +167,7 @@ void BM_PaperScenario(benchmark::State& state, const std::string& controller, ca
 }
 BENCHMARK_CAPTURE(BM_PaperScenario, pid_rk4, std::string("pid"), cats::IntegratorMethod::rk4)
     ->Unit(benchmark::kMillisecond);
-BENCHMARK_CAPTURE(BM_PaperScenario, pid_dopri5, std::string("pid"), cats::IntegratorMethod::dopri5)
-    ->Unit(benchmark::kMillisecond);
 BENCHMARK_CAPTURE(BM_PaperScenario, dobapc_rk4, std::string("dobapc"), cats::IntegratorMethod::rk4)
-    ->Unit(benchmark::kMillisecond);
-BENCHMARK_CAPTURE(BM_PaperScenario, dobapc_dopri5, std::string("dobapc"), cats::IntegratorMethod::dopri5)
     ->Unit(benchmark::kMillisecond);
 
 // The virtual test rig (10 states) from scenarios/paper-rig.toml, at its initial state.
@@ -183,15 +189,62 @@ void BM_RigDerivative(benchmark::State& state) {
 }
 BENCHMARK(BM_RigDerivative);
 
-// The paper's test on the rig, as shipped (CVODE BDF at 1e-7).
-void BM_PaperRigScenario(benchmark::State& state, const std::string& controller) {
+// Writing trajectory.csv of the paper's 10 s dobapc run (10,001 rows, 16 columns) into the
+// temporary directory, fsync included; bytes per second in the counters.
+void BM_WriteTrajectoryCsv(benchmark::State& state) {
   cats::Scenario scenario;
-  if (!load(state, "paper-rig.toml", scenario)) return;
-  time_runs(state, scenario, controller);
+  if (!load(state, "paper.toml", scenario)) return;
+  const cats::RunOutput run = cats::run_scenario(scenario, "dobapc");
+  const std::filesystem::path file =
+      std::filesystem::temp_directory_path() / ("cats-bench-" + std::to_string(::getpid()) + ".csv");
+  for (auto _ : state) cats::write_trajectory_csv(file, run.result.trajectory);
+  state.SetBytesProcessed(static_cast<std::int64_t>(state.iterations()) *
+                          static_cast<std::int64_t>(std::filesystem::file_size(file)));
+  state.counters["rows"] = static_cast<double>(run.result.trajectory.rows());
+  std::filesystem::remove(file);
 }
-BENCHMARK_CAPTURE(BM_PaperRigScenario, pid_cvode, std::string("pid"))->Unit(benchmark::kMillisecond);
-BENCHMARK_CAPTURE(BM_PaperRigScenario, dobapc_cvode, std::string("dobapc"))->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_WriteTrajectoryCsv)->Unit(benchmark::kMillisecond);
+
+// The controllers a shipped scenario is run with: pid and dobapc (as tests/test_shipped_metrics
+// does), and any other registered controller whose section the file has.
+std::vector<std::string> scenario_controllers(const std::filesystem::path& file) {
+  std::ifstream in(file);
+  const std::string text((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  std::vector<std::string> out;
+  for (const std::string& name : cats::controller_names()) {
+    if (name == "pid" || name == "dobapc" || text.find("[" + name + "]") != std::string::npos) out.push_back(name);
+  }
+  return out;
+}
+
+// One case per shipped scenario × controller: the whole run_scenario as `cats run` does it,
+// without writing files.
+void register_scenario_cases() {
+  std::vector<std::filesystem::path> files;
+  std::error_code ec;
+  for (const auto& entry : std::filesystem::directory_iterator(scenario_dir(), ec)) {
+    if (entry.path().extension() == ".toml") files.push_back(entry.path());
+  }
+  std::sort(files.begin(), files.end());
+  for (const auto& file : files) {
+    for (const std::string& controller : scenario_controllers(file)) {
+      const std::string name = "Scenario/" + file.filename().string() + "/" + controller;
+      benchmark::RegisterBenchmark(name.c_str(), [file, controller](benchmark::State& state) {
+        cats::Scenario scenario;
+        if (!load(state, file.filename().string().c_str(), scenario)) return;
+        time_runs(state, scenario, controller);
+      })->Unit(benchmark::kMillisecond);
+    }
+  }
+}
 
 }  // namespace
 
-BENCHMARK_MAIN();
+int main(int argc, char** argv) {
+  register_scenario_cases();
+  benchmark::Initialize(&argc, argv);
+  if (benchmark::ReportUnrecognizedArguments(argc, argv)) return 1;
+  benchmark::RunSpecifiedBenchmarks();
+  benchmark::Shutdown();
+  return 0;
+}
