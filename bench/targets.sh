@@ -65,12 +65,13 @@ for c in dobapc pid; do
       "$([ "$c" = dobapc ] && awk -v s="$(json "$j" best_s)" 'BEGIN {print (s <= 0.001 ? "yes" : "no")}')"
 done
 
-# Sweeps: the same run repeated (--seeds N; the paper scenario has no noise, each run is a full run).
+# Sweeps over scenario.seed = 1 … N: the paper scenario has no noise, so each is the same full run.
 sweep() {  # jobs runs -> seconds
-  local start end
+  local start end seeds
+  seeds=$(seq -s, 1 "$2")
   start=$(date +%s.%N)
-  "$CATS" sweep scenarios/paper.toml --controllers dobapc --seeds "$2" --jobs "$1" --no-figures \
-      --out "$TMP/sweep" >/dev/null 2>&1
+  "$CATS" sweep scenarios/paper.toml --controllers dobapc --set "scenario.seed=$seeds" --jobs "$1" --no-figures \
+      --out "$TMP/sweep" >/dev/null 2>"$TMP/sweep.err" || { echo "targets.sh: sweep failed:" >&2; cat "$TMP/sweep.err" >&2; exit 1; }
   end=$(date +%s.%N)
   rm -rf "$TMP/sweep"
   awk -v a="$start" -v b="$end" 'BEGIN {printf "%.3f", b - a}'
