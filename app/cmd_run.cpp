@@ -1,9 +1,10 @@
-// cats run SCENARIO [--controller NAME] [--out DIR]
+// cats run SCENARIO [--controller NAME] [--set KEY=V …] [--perturb KEY=V …] [--out DIR]
 #include <iostream>
 
 #include <fmt/format.h>
 
 #include "cats/io/results.hpp"
+#include "cats/montecarlo.hpp"
 #include "cats/run.hpp"
 #include "commands.hpp"
 #include "progress.hpp"
@@ -13,11 +14,12 @@ namespace {
 
 struct Options : ScenarioOptions {
   std::string controller;
+  std::vector<std::string> perturbations;  // --perturb
 };
 
 void cmd_run(const Options& o) {
   install_stop_handlers();
-  const Scenario sc = load_scenario(o.scenario, o.overrides);
+  const Scenario sc = load_perturbed_scenario(o.scenario, o.overrides, o.perturbations);
   print_warnings(sc);
   const std::string controller = o.controller.empty() ? sc.controller : o.controller;
   (void)make_controller(sc, controller);  // reject an unknown name before anything is written
@@ -46,6 +48,10 @@ void register_run(CLI::App& app) {
   cmd->add_option("--controller", o.controller,
                   fmt::format("Controller to run, one of {} (default: [control] controller of the scenario)",
                               fmt::join(controller_names(), ", ")));
+  cmd->add_option("--perturb", o.perturbations,
+                  "Like --set, but the controllers' parameters are read without it: a plant key changes the plant "
+                  "and not the controller's nominal model (dobapc's [dobapc.model]); what cats sweep --sample does")
+      ->allow_extra_args(false);
   cmd->add_option("--out", o.out,
                   "Output folder (default: results/<scenario name>/<controller>); replaced as a whole, and only "
                   "if it is empty or a cats result");

@@ -1,4 +1,5 @@
-// cats sweep SCENARIO --set KEY=V1,V2,… [--set …] [--controllers A,B] [--seeds N] [--jobs N]
+// cats sweep SCENARIO --set KEY=V1,V2,… [--set …] [--sample KEY=DIST --runs N [--seed S] [--lhs]]
+//            [--controllers A,B] [--seeds N] [--jobs N]
 //            [--metric NAME] [--threshold VALUE] [--out DIR] [--max-runs N] [--allow-failures] [--no-figures]
 #include <cmath>
 #include <csignal>
@@ -15,6 +16,7 @@
 #include "cats/io/results.hpp"
 #include "cats/sweep.hpp"
 #include "commands.hpp"
+#include "montecarlo_report.hpp"
 #include "plots.hpp"
 #include "progress.hpp"
 
@@ -34,6 +36,10 @@ struct Options {
   bool allow_failures = false;
   bool require_pass = false;
   bool no_figures = false;
+  std::vector<std::string> samples;  // --sample KEY=DIST
+  std::uint64_t runs = 0;
+  std::uint64_t sample_seed = 1;
+  bool lhs = false;
 };
 
 
@@ -243,8 +249,15 @@ void cmd_sweep(const Options& o) {
   install_stop_handlers();
   SweepSpec spec;
   spec.scenario = o.scenario;
-  if (o.sets.empty()) throw ScenarioError("--set KEY=V1,V2,… is required (at least one swept key)");
+  if (o.sets.empty() && o.samples.empty()) {
+    throw ScenarioError("--set KEY=V1,V2,… or --sample KEY=DIST is required (at least one swept or sampled key)");
+  }
   for (const auto& s : o.sets) spec.axes.push_back(parse_sweep_axis(s));
+  for (const auto& s : o.samples) spec.monte_carlo.keys.push_back(parse_sampled_key(s));
+  if (o.samples.empty() && (o.runs != 0 || o.lhs)) throw ScenarioError("--runs and --lhs need --sample KEY=DIST");
+  spec.monte_carlo.runs = o.runs;
+  spec.monte_carlo.seed = o.sample_seed;
+  spec.monte_carlo.lhs = o.lhs;
   spec.controllers = controller_list(o.controllers);
   spec.seeds = o.seeds;
   spec.max_runs = o.max_runs;
@@ -294,7 +307,9 @@ void cmd_sweep(const Options& o) {
       std::cerr << "cats: plot not drawn: interrupted; sweep.csv is marked incomplete\n";
       return;
     }
-    const FigureReport plot = write_plot(tx.dir(), spec, rows, o);
+    const FigureReport plot = spec.monte_carlo.active()
+                                  ? write_montecarlo_report(tx.dir(), spec, rows, o.metric, o.no_figures)
+                                  : write_plot(tx.dir(), spec, rows, o);
     if (plot.status == FigureStatus::failed && stop_requested() != 0) {
       std::cerr << "cats: plot not drawn: interrupted\n";  // the signal reached gnuplot too
     } else if (plot.status == FigureStatus::failed) {
@@ -332,6 +347,15 @@ void register_sweep(CLI::App& app) {
                   "Swept key and its values, KEY=V1,V2,… (repeatable; the grid is the product; the first "
                   "key with several values is the plot's x axis; a single value is a plain override)")
       ->allow_extra_args(false);
+  cmd->add_option("--sample", o.samples,
+                  "Monte Carlo: draw a numeric key, KEY=uniform(a,b), normal(mu,sigma), truncnormal(mu,sigma,lo,hi) or "
+                  "lognormal(mu_log,sigma_log) (repeatable; docs/montecarlo.md). A key that is not a controller's "
+                  "changes the plant only. Writes summary.md's quantiles and pass rates and the plot ecdf.png")
+      ->allow_extra_args(false);
+  cmd->add_option("--runs", o.runs, "Draws per grid point with --sample (each grid point runs the same draws)")
+      ->check(positive_integer());
+  cmd->add_option("--seed", o.sample_seed, "Seed of the draws (default 1; the sensor noise's is [scenario] seed, --seeds)");
+  cmd->add_flag("--lhs", o.lhs, "Latin-hypercube sampling: one draw in each of the N equiprobable strata of every key");
   o.controllers = fmt::format("{}", fmt::join(default_compare_controllers(), ","));
   cmd->add_option("--controllers", o.controllers,
                   fmt::format("Comma-separated controllers, of {} (default: {})", fmt::join(controller_names(), ", "),

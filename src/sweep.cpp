@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <atomic>
+#include <cmath>
 #include <limits>
 #include <mutex>
 #include <optional>
@@ -22,16 +23,22 @@ struct Plan {
   std::vector<std::size_t> index;
   std::size_t seed = 0;
   std::size_t controller = 0;
+  std::size_t draw = 0;  // the Monte Carlo draw
 };
 
+std::size_t draws_per_point(const SweepSpec& spec) {
+  return spec.monte_carlo.active() ? static_cast<std::size_t>(spec.monte_carlo.runs) : 1;
+}
+
 // Grid order: first axis slowest (a key that does not apply sorts as its first value), then seed,
-// then controller, so that a sweep without controller keys keeps the plain product's order.
+// then draw, seed and controller, so that a sweep without controller keys keeps the plain product's order.
 bool before(const Plan& a, const Plan& b) {
   for (std::size_t k = 0; k < a.index.size(); ++k) {
     const std::size_t ia = a.index[k] == kNotApplied ? 0 : a.index[k];
     const std::size_t ib = b.index[k] == kNotApplied ? 0 : b.index[k];
     if (ia != ib) return ia < ib;
   }
+  if (a.draw != b.draw) return a.draw < b.draw;
   if (a.seed != b.seed) return a.seed < b.seed;
   return a.controller < b.controller;
 }
@@ -49,7 +56,9 @@ std::vector<Plan> plan_runs(const SweepSpec& spec) {
       }
     }
     while (true) {
-      for (std::size_t seed = 0; seed < spec.seeds; ++seed) plans.push_back({index, seed, c});
+      for (std::size_t d = 0; d < draws_per_point(spec); ++d) {
+        for (std::size_t seed = 0; seed < spec.seeds; ++seed) plans.push_back({index, seed, c, d});
+      }
       // The next point of this controller's grid (mixed radix, last applied axis fastest).
       std::size_t k = applied.size();
       while (k > 0) {
@@ -105,12 +114,14 @@ std::uint64_t sweep_runs(const SweepSpec& spec) {
     overflow = overflow || __builtin_add_overflow(points, n, &points);
     terms.push_back(fmt::format("{} {}", factors.empty() ? "1" : fmt::format("{}", fmt::join(factors, "×")), c));
   }
-  const std::uint64_t runs = mul(points, spec.seeds);
+  const std::uint64_t draws = spec.monte_carlo.active() ? spec.monte_carlo.runs : 1;
+  const std::uint64_t runs = mul(mul(points, spec.seeds), draws);
   if (overflow || runs > spec.max_runs) {
     throw ScenarioError(fmt::format(
-        "the sweep has {} runs ({} seed(s) × grid points ({})), more than the limit of {} runs; "
+        "the sweep has {} runs ({}{} seed(s) × grid points ({})), more than the limit of {} runs; "
         "sweep fewer values, or raise the limit with --max-runs N",
-        overflow ? fmt::format("more than {} (2^64 - 1)", kMax) : std::to_string(runs), spec.seeds, fmt::join(terms, " + "),
+        overflow ? fmt::format("more than {} (2^64 - 1)", kMax) : std::to_string(runs),
+        spec.monte_carlo.active() ? fmt::format("{} draw(s) × ", draws) : "", spec.seeds, fmt::join(terms, " + "),
         spec.max_runs));
   }
   return runs;
@@ -152,7 +163,13 @@ void validate_sweep(const SweepSpec& spec) {
   for (const auto& axis : spec.axes) {
     if (!seen.insert(axis.key).second) throw ScenarioError(fmt::format("--set {}: key swept twice", axis.key));
   }
+  const MonteCarloSpec& mc = spec.monte_carlo;
+  for (const SampledKey& s : mc.keys) {
+    if (!seen.insert(s.key).second) throw ScenarioError(fmt::format("--sample {}: key sampled twice, or also --set", s.key));
+  }
+  if (mc.active() && mc.runs == 0) throw ScenarioError("--runs: expected an integer >= 1 with --sample");
   (void)sweep_runs(spec);  // before any value is loaded: a grid too large is refused at once
+  if (mc.active()) check_draws(mc, draw_samples(mc));
   for (const auto& axis : spec.axes) {
     // Every value of every key alone on the base scenario: an unknown key or a malformed value
     // is refused here; a value out of range is left for its row.
@@ -187,6 +204,9 @@ std::vector<SweepRow> run_sweep(const SweepSpec& spec, unsigned jobs, const Swee
   // number of threads, not the size of the grid). A rejected point fills its row with the error,
   // and the row still gets the seed it would have had.
   const std::uint64_t base_seed = load_scenario(spec.scenario).seed;
+  const MonteCarloSpec& mc = spec.monte_carlo;
+  const std::vector<std::vector<double>> draws =
+      mc.active() ? draw_samples(mc) : std::vector<std::vector<double>>{};  // up front: --jobs changes none
   for (std::size_t i = 0; i < total; ++i) {
     SweepRow& row = rows[i];
     row.values.assign(spec.axes.size(), {});
@@ -194,6 +214,11 @@ std::vector<SweepRow> run_sweep(const SweepSpec& spec, unsigned jobs, const Swee
       if (plans[i].index[a] != kNotApplied) row.values[a] = spec.axes[a].values[plans[i].index[a]];
     }
     row.controller = spec.controllers[plans[i].controller];
+    row.draw = plans[i].draw;
+    for (std::size_t k = 0; k < mc.keys.size(); ++k) {
+      row.drawn.push_back(key_applies(mc.keys[k].key, row.controller) ? draws[row.draw][k]
+                                                                       : std::numeric_limits<double>::quiet_NaN());
+    }
   }
 
   std::atomic<std::size_t> next{0};
@@ -206,9 +231,13 @@ std::vector<SweepRow> run_sweep(const SweepSpec& spec, unsigned jobs, const Swee
       for (std::size_t a = 0; a < spec.axes.size(); ++a) {
         if (plans[i].index[a] != kNotApplied) overrides.push_back(spec.axes[a].key + "=" + row.values[a]);
       }
+      std::vector<std::string> perturbations;  // round-trip exact: fmt's shortest representation
+      for (std::size_t k = 0; k < mc.keys.size(); ++k) {
+        if (!std::isnan(row.drawn[k])) perturbations.push_back(fmt::format("{}={}", mc.keys[k].key, row.drawn[k]));
+      }
       std::optional<Scenario> loaded;
       try {
-        loaded = load_scenario(spec.scenario, overrides);
+        loaded = load_perturbed_scenario(spec.scenario, overrides, perturbations);
         row.seed = loaded->seed + plans[i].seed;
       } catch (const std::exception& e) {  // ScenarioError, or a CSV that cannot be read
         row.seed = base_seed + plans[i].seed;
@@ -258,11 +287,15 @@ std::string sweep_csv(const SweepSpec& spec, const std::vector<SweepRow>& rows) 
   }
   std::string text;
   for (const auto& axis : spec.axes) text += axis.key + ",";
+  if (spec.monte_carlo.active()) text += "draw,";
+  for (const auto& s : spec.monte_carlo.keys) text += s.key + ",";
   text += "seed,controller,complete,error,end_time_s,integrator_steps";
   for (const auto& m : metrics) text += "," + m;
   text += ",spec_pass,spec_violation,spec_violations,wall_time_s\n";
   for (const SweepRow& row : rows) {
     for (const auto& v : row.values) text += (v.empty() ? std::string() : csv_quote(v)) + ",";
+    if (spec.monte_carlo.active()) text += fmt::format("{},", row.draw);
+    for (const double v : row.drawn) text += std::isnan(v) ? std::string(",") : fmt::format("{},", v);
     text += fmt::format("{},{},{},{},", row.seed, row.controller, row.complete ? "true" : "false", csv_quote(row.error));
     if (row.ran) {
       text += fmt::format("{},{}", row.end_time_s, row.steps);

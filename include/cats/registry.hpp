@@ -15,6 +15,7 @@
 #include <any>
 #include <functional>
 #include <memory>
+#include <optional>
 #include <string>
 #include <string_view>
 #include <vector>
@@ -114,6 +115,7 @@ struct KeyDescription {
   std::string default_value;
   std::string allowed;  // the range, or the names a choice takes
   std::string doc;
+  std::optional<Range> range;  // a real-valued key's range (cats sweep --sample checks draws against it)
 };
 // Every key of every section (each registered controller's included), read from the parsers
 // themselves: what they read from an empty file, and each load/reference type's keys.

@@ -7,6 +7,11 @@
 // is crossed with that controller's runs only; every other key is crossed with every controller.
 // So the number of runs is seeds × Σ over controllers of the product of the value counts of the
 // keys that apply to it, and it may not exceed SweepSpec::max_runs.
+//
+// Monte Carlo (SweepSpec::monte_carlo, docs/montecarlo.md): every grid point runs the same N draws
+// of the sampled keys (common random numbers: grid points and controllers are compared on the same
+// machines), so the runs are multiplied by N. A drawn key that is not a controller's changes the
+// plant only: the controllers' parameters are read without it (load_perturbed_scenario).
 #include <cstdint>
 #include <filesystem>
 #include <functional>
@@ -14,6 +19,7 @@
 #include <string_view>
 #include <vector>
 
+#include "cats/montecarlo.hpp"
 #include "cats/run.hpp"
 
 namespace cats {
@@ -33,6 +39,7 @@ struct SweepSpec {
   std::vector<std::string> controllers;  // run in this order at each grid point
   std::size_t seeds = 1;                 // seed = scenario.seed + i, i = 0 … seeds − 1
   std::uint64_t max_runs = kDefaultMaxRuns;
+  MonteCarloSpec monte_carlo;  // sampled keys, draws per grid point, their seed, LHS
 };
 
 // Whether swept key "section.key" is crossed with the runs of `controller`: false exactly when
@@ -45,6 +52,8 @@ struct SweepSpec {
 
 struct SweepRow {
   std::vector<std::string> values;  // one per axis; empty where the key does not apply to the controller
+  std::uint64_t draw = 0;     // the Monte Carlo draw's index (0 without sampled keys)
+  std::vector<double> drawn;  // one per sampled key; NaN where the key does not apply to the controller
   std::uint64_t seed = 0;
   std::string controller;
   bool complete = false;
@@ -61,7 +70,8 @@ struct SweepRow {
 [[nodiscard]] SweepAxis parse_sweep_axis(const std::string& text);
 
 // Checks what makes the whole sweep meaningless, before anything runs: the scenario file itself,
-// the controller names, seeds ≥ 1, no key swept twice, the number of runs (sweep_runs, checked
+// the controller names, seeds ≥ 1, no key swept or sampled twice, every draw within its key's
+// range (check_draws), the number of runs (sweep_runs, checked
 // before any value is loaded), and every key (an unknown key is an UnknownKeyError). A known key
 // with a bad value is not an error here: it becomes a failed row.
 void validate_sweep(const SweepSpec& spec);
@@ -78,7 +88,8 @@ using SweepProgressFn = std::function<void(std::size_t done, std::size_t total)>
 // The metric names a controller's runs produce, in metrics.json order.
 [[nodiscard]] std::vector<std::string> metric_names(const Scenario& scenario, const std::string& controller);
 
-// sweep.csv: axis keys, seed, controller, complete, error, end_time_s, integrator_steps, every
+// sweep.csv: axis keys, (with sampled keys: draw, then each sampled key's drawn value, round-trip
+// exact), seed, controller, complete, error, end_time_s, integrator_steps, every
 // metric (the union over the sweep's controllers; empty where a run has none), spec_pass,
 // spec_violation, spec_violations (the violated keys, ';'-separated; docs/spec.md), wall_time_s last.
 [[nodiscard]] std::string sweep_csv(const SweepSpec& spec, const std::vector<SweepRow>& rows);

@@ -88,7 +88,7 @@ class Section final : public SectionReader {
   }
 
   double number(std::string_view key, double def, Range range, KeyDoc doc = {}) override {
-    record(key, fmt::format("{}", def), range.text(), doc);
+    record(key, fmt::format("{}", def), range.text(), doc, range);
     const toml::node* n = take(key);
     if (!n) return def;
     if (!n->is_number()) expected(key, fmt::format("a number ({})", range.text()));
@@ -98,7 +98,7 @@ class Section final : public SectionReader {
   }
 
   std::optional<double> optional_number(std::string_view key, Range range, KeyDoc doc = {}) override {
-    record(key, "unset", range.text(), doc);
+    record(key, "unset", range.text(), doc, range);
     if (!has(key)) {
       take(key);
       return std::nullopt;
@@ -231,12 +231,14 @@ class Section final : public SectionReader {
     if (!n->is_string()) expected(key, "a string");
     return n->value_or(def);
   }
-  void record(std::string_view key, std::string def, std::string allowed, KeyDoc doc) const {
+  void record(std::string_view key, std::string def, std::string allowed, KeyDoc doc,
+              std::optional<Range> range = std::nullopt) const {
     if (!key_sink) return;
     for (const KeyDescription& k : *key_sink) {
       if (k.section == name_ && k.key == key) return;
     }
-    key_sink->push_back({name_, std::string(key), std::string(doc.unit), std::move(def), std::move(allowed), std::string(doc.text)});
+    key_sink->push_back({name_, std::string(key), std::string(doc.unit), std::move(def), std::move(allowed), std::string(doc.text),
+                         range});
   }
 
   const toml::node* take(std::string_view key) {
