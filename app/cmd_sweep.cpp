@@ -308,7 +308,7 @@ void cmd_sweep(const Options& o) {
       return;
     }
     const FigureReport plot = spec.monte_carlo.active()
-                                  ? write_montecarlo_report(tx.dir(), spec, rows, o.metric, o.no_figures)
+                                  ? write_montecarlo_report(tx.dir(), spec, rows, o.metric, o.threshold, o.no_figures)
                                   : write_plot(tx.dir(), spec, rows, o);
     if (plot.status == FigureStatus::failed && stop_requested() != 0) {
       std::cerr << "cats: plot not drawn: interrupted\n";  // the signal reached gnuplot too

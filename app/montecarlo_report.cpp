@@ -90,7 +90,8 @@ std::string rerun_command(const SweepSpec& spec, const SweepRow& row) {
 }
 
 FigureReport write_montecarlo_report(const std::filesystem::path& dir, const SweepSpec& spec,
-                                     const std::vector<SweepRow>& rows, const std::string& metric, bool no_figures) {
+                                     const std::vector<SweepRow>& rows, const std::string& metric,
+                                     std::optional<double> threshold, bool no_figures) {
   const MonteCarloSpec& mc = spec.monte_carlo;
   const std::vector<Group> groups = group_rows(spec, rows);
   std::string md = fmt::format("# Monte Carlo: {}, {} draw(s){} with seed {}{}\n\n", spec.scenario.filename().string(),
@@ -170,6 +171,16 @@ FigureReport write_montecarlo_report(const std::filesystem::path& dir, const Swe
       hi = std::max(hi, xs.back());
     }
     panel.series.push_back(std::move(s));
+  }
+  if (threshold && std::isfinite(*threshold)) {
+    Series t;
+    t.title = fmt::format("threshold {:.4g}{}", *threshold * unit.scale, unit.name.empty() ? "" : " " + unit.name);
+    t.style = "lines lw 1.5 dt 2";
+    t.x = {*threshold * unit.scale, *threshold * unit.scale};
+    t.y = {0.0, 1.0};
+    lo = std::min(lo, t.x[0]);
+    hi = std::max(hi, t.x[0]);
+    panel.series.push_back(std::move(t));
   }
   Figure fig;
   fig.name = "ecdf";

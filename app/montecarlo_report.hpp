@@ -2,6 +2,7 @@
 // cats sweep --sample: summary.md (pass rate with its Wilson interval, quantiles of every metric,
 // the command that reruns the worst run) and the ECDF figure of one metric (docs/montecarlo.md).
 #include <filesystem>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -20,9 +21,10 @@ namespace cats::cli {
 [[nodiscard]] std::string rerun_command(const SweepSpec& spec, const SweepRow& row);
 
 // Writes dir/summary.md (also printed) and, unless no_figures, the figure ecdf (png, svg, gp, dat):
-// the empirical CDF of `metric` per controller (× the grid's values). Returns the figure's status.
+// the empirical CDF of `metric` per controller (× the grid's values), with `threshold` (SI) as a
+// dashed vertical line. Returns the figure's status.
 [[nodiscard]] FigureReport write_montecarlo_report(const std::filesystem::path& dir, const SweepSpec& spec,
                                                    const std::vector<SweepRow>& rows, const std::string& metric,
-                                                   bool no_figures);
+                                                   std::optional<double> threshold, bool no_figures);
 
 }  // namespace cats::cli

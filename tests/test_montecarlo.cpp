@@ -330,6 +330,24 @@ TEST(MonteCarlo, RowsAreIdenticalWithOneJobAndTwoAndTheRerunReproducesTheWorstRu
   EXPECT_EQ(reruns, 2u);
 }
 
+TEST(MonteCarlo, TheEcdfFigureIsDrawnUnlessNoFigures) {
+  if (std::string(CATS_CLI).empty()) GTEST_SKIP() << "the cats CLI is not built";
+  const test::TempDir tmp;
+  const std::string base = test::shell_quote(CATS_CLI) + " sweep " + test::shell_quote(test::paper_scenario().string()) +
+                           " --set scenario.duration_s=0.4 --controllers dobapc --sample 'plant.bulk_modulus_pa=uniform(8e8,1.2e9)'"
+                           " --runs 3 --threshold 5e-5 --out ";
+  const auto drawn = test::run_shell(base + test::shell_quote((tmp / "fig").string()));
+  ASSERT_EQ(drawn.status, 0) << drawn.out;
+  if (drawn.out.find("gnuplot") == std::string::npos) {  // not "plot not drawn: no gnuplot"
+    EXPECT_TRUE(fs::exists(tmp / "fig" / "ecdf.png"));
+    EXPECT_TRUE(fs::exists(tmp / "fig" / "ecdf.svg"));
+  }
+  EXPECT_FALSE(fs::exists(tmp / "fig" / "sweep.png"));  // no grid axis to plot against
+  ASSERT_EQ(test::run_shell(base + test::shell_quote((tmp / "none").string()) + " --no-figures").status, 0);
+  EXPECT_FALSE(fs::exists(tmp / "none" / "ecdf.png"));
+  EXPECT_TRUE(fs::exists(tmp / "none" / "summary.md"));
+}
+
 TEST(MonteCarlo, ABadDistributionOnTheCommandLineExitsTwoAndWritesNothing) {
   if (std::string(CATS_CLI).empty()) GTEST_SKIP() << "the cats CLI is not built";
   const test::TempDir tmp;
