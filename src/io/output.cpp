@@ -4,10 +4,12 @@
 #include <sys/stat.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <atomic>
 #include <cerrno>
 #include <cstdio>
 #include <cstring>
+#include <mutex>
 #include <random>
 #include <system_error>
 #include <vector>
@@ -47,6 +49,38 @@ void fsync_path(const fs::path& path, bool directory) {
     throw OutputError(path, "fsync failed", e);
   }
   if (::close(fd) != 0) throw OutputError(path, "close failed", errno);
+}
+
+// The temporary folders of the OutputTransactions not committed yet. A file FileWriter closes in
+// one of them is not fsynced at close: commit() fsyncs every file under its folder after the last
+// write anyway (it must, for files cats did not write itself, such as gnuplot's figures). That
+// second fsync of the same file was 3 of a `cats run`'s 9 fsyncs (trajectory.csv, metrics.json, the
+// marker). Durability is unchanged: every file is fsynced after its last write, each folder after
+// its last entry, the parent after the rename; a file elsewhere (or a path not recognised as under
+// such a folder) is fsynced at close as before.
+std::mutex open_transactions_mutex;
+std::vector<fs::path> open_transactions;
+
+void transaction_opened(const fs::path& dir) {
+  const std::lock_guard lock(open_transactions_mutex);
+  open_transactions.push_back(dir);
+}
+
+void transaction_closed(const fs::path& dir) noexcept {
+  const std::lock_guard lock(open_transactions_mutex);
+  std::erase(open_transactions, dir);
+}
+
+bool in_open_transaction(const fs::path& file) noexcept {
+  std::error_code ec;
+  const fs::path abs = fs::absolute(file, ec);
+  if (ec) return false;
+  const std::string& f = abs.native();
+  const std::lock_guard lock(open_transactions_mutex);
+  return std::any_of(open_transactions.begin(), open_transactions.end(), [&](const fs::path& dir) {
+    const std::string& d = dir.native();
+    return f.size() > d.size() && f.compare(0, d.size(), d) == 0 && f[d.size()] == '/';
+  });
 }
 
 // ".<leaf>.cats-<what>-<pid>-<random>": unique for this process and, by the random part, against
@@ -119,7 +153,7 @@ void FileWriter::flush_buffer() {
 void FileWriter::close() {
   if (deferred_errno_ != 0) throw OutputError(file_, "write failed", deferred_errno_);
   flush_buffer();
-  if (::fsync(fd_) != 0) throw OutputError(file_, "fsync failed", errno);
+  if (!in_open_transaction(file_) && ::fsync(fd_) != 0) throw OutputError(file_, "fsync failed", errno);
   const int fd = fd_;
   fd_ = -1;
   if (::close(fd) != 0) throw OutputError(file_, "close failed", errno);
@@ -173,9 +207,11 @@ OutputTransaction::OutputTransaction(const fs::path& target, std::string_view ki
   }
   target_ = t;
   tmp_ = make_unique_dir(target_, "tmp");
+  transaction_opened(tmp_);
 }
 
 OutputTransaction::~OutputTransaction() {
+  if (!tmp_.empty()) transaction_closed(tmp_);
   if (committed_ || tmp_.empty()) return;
   std::error_code ec;
   fs::remove_all(tmp_, ec);
@@ -192,6 +228,7 @@ void OutputTransaction::commit() { write([this] { commit_unmapped(); }); }
 
 void OutputTransaction::commit_unmapped() {
   write_file(tmp_ / kResultMarker, fmt::format("cats {}\n", kind_));
+  transaction_closed(tmp_);  // from here on a file closed under tmp_ is fsynced at close
   std::error_code ec;
   // Files first, then the folders that name them, the temporary folder last.
   std::vector<fs::path> dirs;
@@ -243,16 +280,23 @@ void OutputTransaction::commit_unmapped() {
   // Results nested in the previous one by other commands (results/<name>/sweep inside a compare's
   // results/<name>) are results of their own: carry them over unless the new result has that name.
   bool carried_all = true;
+  bool carried = false;
   for (const auto& child : fs::directory_iterator(old, ec)) {
     const fs::path name = child.path().filename();
     std::error_code cec;
     const bool nested = child.is_directory(cec) && !child.is_symlink(cec) &&
                         (fs::exists(child.path() / kResultMarker, cec) || fs::exists(child.path() / "sweep.csv", cec));
     if (!nested || fs::exists(fs::symlink_status(target_ / name, cec))) continue;
-    if (std::rename(child.path().c_str(), (target_ / name).c_str()) != 0) carried_all = false;
+    if (std::rename(child.path().c_str(), (target_ / name).c_str()) != 0) {
+      carried_all = false;
+    } else {
+      carried = true;
+    }
   }
   try {
-    fsync_path(target_, true);
+    // The new folder was fsynced before the swap (as tmp_); again only if a carried-over result
+    // added an entry to it since.
+    if (carried) fsync_path(target_, true);
     fsync_path(parent, true);
   } catch (const OutputError&) {
     if (carried_all) fs::remove_all(old, ec);

@@ -42,6 +42,8 @@ class FileWriter {
   // allocates. A failure is recorded, what follows is dropped, and close() reports it.
   void append_deferred(std::string_view text) noexcept;
   // Writes what is buffered, fsyncs and closes; throws OutputError (also for a deferred failure).
+  // Inside the folder of an OutputTransaction not committed yet the fsync is left to commit(),
+  // which fsyncs every file there after its last write.
   void close();
 
  private:
