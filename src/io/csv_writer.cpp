@@ -15,33 +15,21 @@ constexpr char kDigitPairs[] =
     "40414243444546474849505152535455565758596061626364656667686970717273747576777879"
     "8081828384858687888990919293949596979899";
 
-inline void write_pair(char* at, std::uint32_t pair) noexcept { std::memcpy(at, kDigitPairs + 2 * pair, 2); }
-
 // The decimal digits of n (at most 17 for a double's shortest significand) right-aligned in
-// buf[0, 20); returns the first digit's index. Eight digits at a time in 32-bit arithmetic.
+// buf[0, 20); returns the first digit's index.
 inline int write_digits(std::uint64_t n, char (&buf)[20]) noexcept {
   int i = 20;
-  while (n >= 100000000) {
-    const auto low = static_cast<std::uint32_t>(n % 100000000);
-    n /= 100000000;
-    const std::uint32_t a = low / 10000, b = low % 10000;
-    i -= 8;
-    write_pair(buf + i, a / 100);
-    write_pair(buf + i + 2, a % 100);
-    write_pair(buf + i + 4, b / 100);
-    write_pair(buf + i + 6, b % 100);
-  }
-  auto m = static_cast<std::uint32_t>(n);
-  while (m >= 100) {
+  while (n >= 100) {
+    const auto pair = static_cast<unsigned>(n % 100);
+    n /= 100;
     i -= 2;
-    write_pair(buf + i, m % 100);
-    m /= 100;
+    std::memcpy(buf + i, kDigitPairs + 2 * pair, 2);
   }
-  if (m >= 10) {
+  if (n >= 10) {
     i -= 2;
-    write_pair(buf + i, m);
+    std::memcpy(buf + i, kDigitPairs + 2 * n, 2);
   } else {
-    buf[--i] = static_cast<char>('0' + m);
+    buf[--i] = static_cast<char>('0' + n);
   }
   return i;
 }
@@ -51,7 +39,7 @@ inline int write_digits(std::uint64_t n, char (&buf)[20]) noexcept {
 // The same bytes as fmt::format("{}", v) (fmt 9's write_float with default specs: general
 // format, exponent notation below 1e-4 and from 1e16 on, at least two exponent digits), from the
 // same shortest digits (fmt's dragonbox), written without fmt's generic padding, grouping and
-// locale machinery: 423 -> 286 instructions a value, 127 of them dragonbox (callgrind, paper.toml pid run). A changed fmt
+// locale machinery: 423 -> ~150 instructions a value (callgrind, paper.toml pid run). A changed fmt
 // that formats differently fails tests/test_stream.cpp CsvNumbers.
 char* format_shortest(double v, char* out) noexcept {
   auto bits = std::bit_cast<std::uint64_t>(v);
