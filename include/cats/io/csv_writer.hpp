@@ -2,7 +2,7 @@
 // trajectory.csv written row by row while the run goes (a RowSink, cats/sim/sink.hpp): the
 // header, one line per output instant, and for a run that did not finish a last line
 // "# incomplete: <why>" (kIncompleteMarker). Values are written as the shortest text that reads
-// back to the same double (the bytes of fmt's "{}", format_shortest): reruns are bit-identical.
+// back to the same double (fmt's "{}", compiled): reruns are bit-identical.
 // Other file formats (MAT, HDF5) are further RowSinks beside this one.
 #include <filesystem>
 #include <span>
