@@ -99,7 +99,10 @@ TEST(CsvNumbers, AreFmtsShortestTextAndReadBackExactly) {
   std::mt19937_64 rng(20261215);
   std::vector<double> values = {0.0,  -0.0, 1.0, -1.0, 0.1, 1e-5, 1e-4, 1e15, 1e16, 1e17, 123456789.0, 1e5,
                                 5e-324, std::numeric_limits<double>::max(), std::numeric_limits<double>::min(),
-                                -2.2250738585072014e-308, 2e6, 1.7e6, 0.30000000000000004};
+                                -2.2250738585072014e-308, 2e6, 1.7e6, 0.30000000000000004,
+                                // the switch to exponent notation (below 1e-4, from 1e16 on) and 3-digit exponents
+                                9.9999999999999991e-5, 0.00012345, 1.2345e-5, 9999999999999998.0, 1.2345e16, 1e99, 1e100,
+                                1.5e-100, 1e-99, 123.0, 12.5, 1234567890123456.0, 0.001, -0.0001234};
   for (int i = 0; i < 200000; ++i) values.push_back(std::bit_cast<double>(rng()));  // every exponent
   std::uniform_real_distribution<double> unit(-1.0, 1.0);
   for (int i = 0; i < 100000; ++i) values.push_back(unit(rng) * std::pow(10.0, static_cast<int>(rng() % 40) - 20));
