@@ -1,5 +1,7 @@
 #include "cats/run.hpp"
 
+#include <limits>
+
 namespace cats {
 
 RunOutput run_scenario(const Scenario& scenario, const std::string& controller, const RunOptions& options) {
@@ -13,11 +15,15 @@ RunOutput run_scenario(const Scenario& scenario, const std::string& controller, 
   FanOut rows({&metrics, &spec});
   if (options.keep_trajectory) rows.add(recorder);
   if (options.sink != nullptr) rows.add(*options.sink);
+  FaultMetricsAccumulator fault_metrics(scenario.sim.faults, scenario.spec.max_abs_error_after_settle_m.value_or(
+                                                                 std::numeric_limits<double>::quiet_NaN()));
+  if (!scenario.sim.faults.empty()) rows.add(fault_metrics);
   RunOutput out;
   out.controller = controller;
   out.result = simulate(*plant, *ctrl, scenario.reference_m, scenario.sim, rows, options.progress);
   if (options.keep_trajectory) out.result.trajectory = std::move(recorder.trajectory());
   out.metrics = metrics.metrics();
+  for (auto& m : fault_metrics.metrics()) out.metrics.push_back(std::move(m));
   context.complete = out.result.complete;
   context.end_time_s = out.result.end_time_s;
   out.spec = evaluate_spec(spec, out.metrics, scenario.sim, scenario.spec, context);

@@ -131,6 +131,7 @@ Scenario read_scenario(const toml::table& root, const std::filesystem::path& fil
     if (e.section != "plant") read(e.section, e.parse);
   }
   read("spec", detail::parse_spec_section);
+  detail::parse_fault_tables(root, fname, sc);  // [[fault]], after the mode and the plant
   return sc;
 }
 
@@ -152,7 +153,7 @@ Scenario load_scenario(const std::filesystem::path& file, const std::vector<std:
 
 const std::vector<std::string>& reserved_section_names() {
   static const std::vector<std::string> names = [] {
-    std::vector<std::string> v = {"plant"};
+    std::vector<std::string> v = {"plant", "fault"};  // "fault": [[fault]] tables (sections/faults.cpp)
     v.insert(v.end(), simulation_section_names().begin(), simulation_section_names().end());
     for (const PlantEntry& e : plant_entries()) {
       if (std::find(v.begin(), v.end(), e.section) == v.end()) v.push_back(e.section);

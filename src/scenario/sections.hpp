@@ -16,6 +16,8 @@ void parse_control_section(Section& sec, Scenario& sc);     // [control]: contro
 void parse_sensors_section(Section& sec, Scenario& sc);     // [sensors]: sampled mode's sensors
 void parse_integrator_section(Section& sec, Scenario& sc);  // [integrator]
 void parse_spec_section(Section& sec, Scenario& sc);        // [spec]: what a run must keep to pass
+// [[fault]] (an array of tables, so not a Section): each table's fault, in file order, into sc.sim.faults.
+void parse_fault_tables(const toml::table& root, const std::string& file, Scenario& sc);
 
 // The sampling effects ([control] delay_samples and dac_bits, [sensors]) act at the sample instants
 // only: each one set in continuous mode is an error.

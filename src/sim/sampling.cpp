@@ -5,6 +5,8 @@
 #include <limits>
 #include <numbers>
 
+#include "cats/sim/faults.hpp"
+
 namespace cats {
 
 bool SamplingEffects::any() const noexcept {
@@ -62,7 +64,7 @@ double FilteredDifference::update(DifferentiatorMemory& memory, double x_m) cons
 SensorChain::SensorChain(const SensorSettings& settings, double period_s) noexcept
     : s_(settings), diff_(settings.velocity_filter_time_constant_s, period_s) {}
 
-Measurement SensorChain::sample(SensorMemory& memory, const Measurement& truth) const noexcept {
+Measurement SensorChain::sample(SensorMemory& memory, const Measurement& truth, FaultRuntime* faults) const noexcept {
   GaussianNoise& noise = memory.noise;
   const double nx = noise.next(), nv = noise.next(), n1 = noise.next(), n2 = noise.next();
   Measurement y = truth;
@@ -71,7 +73,13 @@ Measurement SensorChain::sample(SensorMemory& memory, const Measurement& truth) 
   const double lo = s_.pressure_range_min_pa, hi = s_.pressure_range_max_pa;
   y.p1_pa = adc(truth.p1_pa + s_.pressure_noise_pa * n1, s_.pressure_adc_bits, lo, hi);
   y.p2_pa = adc(truth.p2_pa + s_.pressure_noise_pa * n2, s_.pressure_adc_bits, lo, hi);
-  if (s_.velocity_source == VelocitySource::differentiated) y.v_mps = diff_.update(memory.differentiator, y.x_m);
+  const bool differentiated = s_.velocity_source == VelocitySource::differentiated;
+  if (faults != nullptr) faults->sense_sample(truth.t_s, y, true, !differentiated);
+  if (differentiated) y.v_mps = diff_.update(memory.differentiator, y.x_m);
+  if (faults != nullptr) {
+    if (differentiated) faults->sense_sample(truth.t_s, y, false, true);
+    faults->end_sample();
+  }
   return y;
 }
 

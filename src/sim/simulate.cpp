@@ -6,6 +6,7 @@
 #include <csignal>
 #include <cmath>
 #include <limits>
+#include <optional>
 #include <stdexcept>
 
 #include <fmt/format.h>
@@ -168,9 +169,16 @@ SimulationResult simulate(const Plant& plant, const Controller& controller, cons
   validate(settings);
   // A controller built without its loop (a library user's Pid(p) with τ = 0, run continuous).
   throw_if_invalid(controller.name(), controller.validate(validation_context(settings)));
+  if (const std::string why = fault_problem(settings.faults, settings.mode, ""); !why.empty()) throw std::invalid_argument(why);
   const auto wall_start = std::chrono::steady_clock::now();
   const bool sampled = settings.mode == ControlMode::sampled;
-  const ClosedLoop loop(plant, controller, reference_m, settings.command_limit_v);
+  ClosedLoop loop(plant, controller, reference_m, settings.command_limit_v);
+  std::optional<FaultRuntime> faults;  // none: the loop is exactly the fault-free one
+  if (!settings.faults.empty()) {
+    faults.emplace(settings.faults, settings.sampling.seed, sampled ? settings.sample_period_s : 0.0);
+    loop.attach_faults(&*faults);
+  }
+  FaultRuntime* const fault_state = faults ? &*faults : nullptr;
   // Sampled control's memory outside plant and controller (sampling.hpp); unused if continuous.
   const double ts = settings.sample_period_s;
   const SampledIo io(settings.sampling, ts, settings.command_limit_v);
@@ -195,7 +203,12 @@ SimulationResult simulate(const Plant& plant, const Controller& controller, cons
   const auto integrator = make_integrator(system, settings.integrator, scale);
   Outcome outcome(result.state_names);
   const double eps = 1e-9 * std::min(settings.output_period_s, sampled ? ts : settings.output_period_s);
-  Scheduler schedule(outputs, sampled ? ts : 0.0, plant.breakpoints_s(), eps);
+  std::vector<double> breaks = plant.breakpoints_s();
+  if (faults) {
+    const std::vector<double> fault_breaks = faults->breakpoints_s();  // every onset and end
+    breaks.insert(breaks.end(), fault_breaks.begin(), fault_breaks.end());
+  }
+  Scheduler schedule(outputs, sampled ? ts : 0.0, std::move(breaks), eps);
 
   State z_out(n + m);
   double t = 0.0;
@@ -211,12 +224,16 @@ SimulationResult simulate(const Plant& plant, const Controller& controller, cons
     }
     const bool at_sample = schedule.sample_due(t);
     const bool at_output = schedule.output_due(t);
-    if (schedule.take_breakpoints(t)) restart = true;
+    const bool at_break = schedule.take_breakpoints(t);
+    if (at_break) restart = true;
+    if (fault_state != nullptr && (at_break || t == 0.0)) {
+      fault_state->begin_instant(t, eps, loop, z, sampled ? &sampled_state.held_u_v : nullptr);
+    }
     Measurement y_sensed{};
     Reference r{};
     if (at_sample) {
       r = reference_at(reference_m, t);
-      y_sensed = io.sense(sampled_state, plant.measure(t, loop.plant_part(z)));
+      y_sensed = io.sense(sampled_state, plant.measure(t, loop.plant_part(z)), fault_state);
       u_sample_v = limit_command(controller.sampled_command(loop.controller_part(z), y_sensed, r, ts), settings.command_limit_v);
       if (!std::isfinite(u_sample_v)) {
         status = outcome.fail(RunStatus::diverged, t, z, "the controller's command is not finite");

@@ -8,6 +8,7 @@
 
 #include "cats/control/controller.hpp"
 #include "cats/plant/plant.hpp"
+#include "cats/sim/faults.hpp"
 #include "cats/signal.hpp"
 
 namespace cats {
@@ -45,6 +46,19 @@ class ClosedLoop {
   // Continuous control: the command the valve receives at (t, z), the controller's limited output.
   [[nodiscard]] double applied_command(double t_s, std::span<const double> z) const noexcept;
 
+  // Continuous control: the limited command the controller gives at (t, z), before valve faults.
+  [[nodiscard]] double controller_command(double t_s, std::span<const double> z) const noexcept;
+
+  // Faults (faults.hpp): the closed loop reads their state, which simulate() owns and updates at
+  // the instants it stops at. Null: none (the loop is then exactly the fault-free one).
+  void attach_faults(const FaultRuntime* faults) noexcept { faults_ = faults; }
+  [[nodiscard]] const FaultRuntime* faults() const noexcept { return faults_; }
+  // What the controller sees in continuous mode, and what the valve receives for command u_v.
+  [[nodiscard]] Measurement sensed(double t_s, const Measurement& y) const noexcept {
+    return faults_ != nullptr ? faults_->sensed(t_s, y) : y;
+  }
+  [[nodiscard]] double received(double u_v) const noexcept { return faults_ != nullptr ? faults_->received(u_v) : u_v; }
+
   // Continuous control: dz/dt.
   void rhs(double t_s, std::span<const double> z, std::span<double> dz) const noexcept;
 
@@ -67,6 +81,7 @@ class ClosedLoop {
   const Signal& reference_;
   double limit_v_;
   int reference_order_;  // the reference derivatives the controller reads
+  const FaultRuntime* faults_ = nullptr;
 };
 
 }  // namespace cats

@@ -17,6 +17,8 @@
 
 namespace cats {
 
+class FaultRuntime;
+
 enum class VelocitySource {
   measured,        // the velocity sensor (ideal plus noise)
   differentiated,  // filtered backward difference of the (quantised) displacement
@@ -98,7 +100,10 @@ struct SensorMemory {
 class SensorChain {
  public:
   SensorChain(const SensorSettings& settings, double period_s) noexcept;
-  [[nodiscard]] Measurement sample(SensorMemory& memory, const Measurement& truth) const noexcept;
+  // faults (may be null): the sensor faults (faults.hpp), applied to the read values, before the
+  // differentiator for x (so that a faulty x reaches a differentiated v) and after it for v.
+  [[nodiscard]] Measurement sample(SensorMemory& memory, const Measurement& truth,
+                                   FaultRuntime* faults = nullptr) const noexcept;
 
  private:
   SensorSettings s_;
@@ -140,8 +145,10 @@ class SampledIo {
   // The state at t = 0: nothing held (0 V) or queued, the noise generator seeded, the
   // differentiator unprimed.
   [[nodiscard]] SampledLoopState initial_state() const;
-  [[nodiscard]] Measurement sense(SampledLoopState& state, const Measurement& truth) const noexcept {
-    return sensors_.sample(state.sensors, truth);
+  // faults: the run's faults (faults.hpp), or null.
+  [[nodiscard]] Measurement sense(SampledLoopState& state, const Measurement& truth,
+                                  FaultRuntime* faults = nullptr) const noexcept {
+    return sensors_.sample(state.sensors, truth, faults);
   }
   // Queues DAC(u_v) for t_s + d·Ts.
   void submit(SampledLoopState& state, double t_s, double u_limited_v) const noexcept;

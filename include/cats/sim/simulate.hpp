@@ -6,6 +6,7 @@
 #include <vector>
 
 #include "cats/sim/closed_loop.hpp"
+#include "cats/sim/faults.hpp"
 #include "cats/sim/sampling.hpp"
 #include "cats/sim/sink.hpp"
 
@@ -53,6 +54,7 @@ struct SimulationSettings {
   SamplingEffects sampling;       // sampled mode only: sensors, DAC, delay (all off by default)
   IntegratorSettings integrator;
   WorkLimits limits;
+  std::vector<Fault> faults;      // [[fault]] tables, in file order (faults.hpp)
 };
 
 struct SimulationResult {
