@@ -79,6 +79,7 @@ const std::vector<std::string>& simulation_section_names() {
 
 void reject_unknown_sections(const toml::table& root, const std::string& fname) {
   std::set<std::string, std::less<>> known(reserved_section_names().begin(), reserved_section_names().end());
+  known.insert("fault");  // [[fault]] tables, an array (sections/faults.cpp)
   for (const std::string& c : controller_names()) known.insert(c);
   for (auto&& [key, node] : root) {
     if (!known.count(key.str())) {
@@ -153,7 +154,7 @@ Scenario load_scenario(const std::filesystem::path& file, const std::vector<std:
 
 const std::vector<std::string>& reserved_section_names() {
   static const std::vector<std::string> names = [] {
-    std::vector<std::string> v = {"plant", "fault"};  // "fault": [[fault]] tables (sections/faults.cpp)
+    std::vector<std::string> v = {"plant"};
     v.insert(v.end(), simulation_section_names().begin(), simulation_section_names().end());
     for (const PlantEntry& e : plant_entries()) {
       if (std::find(v.begin(), v.end(), e.section) == v.end()) v.push_back(e.section);
