@@ -79,6 +79,7 @@ const std::vector<std::string>& simulation_section_names() {
 
 void reject_unknown_sections(const toml::table& root, const std::string& fname) {
   std::set<std::string, std::less<>> known(reserved_section_names().begin(), reserved_section_names().end());
+  known.insert("fault");  // [[fault]] tables, an array (sections/faults.cpp)
   for (const std::string& c : controller_names()) known.insert(c);
   for (auto&& [key, node] : root) {
     if (!known.count(key.str())) {
@@ -131,6 +132,7 @@ Scenario read_scenario(const toml::table& root, const std::filesystem::path& fil
     if (e.section != "plant") read(e.section, e.parse);
   }
   read("spec", detail::parse_spec_section);
+  detail::parse_fault_tables(root, fname, sc);  // [[fault]], after the mode and the plant
   return sc;
 }
 
