@@ -4,6 +4,7 @@
 #include <fmt/format.h>
 
 #include "cats/io/results.hpp"
+#include "cats/names.hpp"
 #include "cats/montecarlo.hpp"
 #include "cats/run.hpp"
 #include "commands.hpp"
@@ -30,9 +31,10 @@ void cmd_run(const Options& o) {
   tx.commit();
   say_if_partial(out, dir);
   const bool ok = out.result.complete;
-  std::cout << fmt::format("{} / {}: {} in {:.3f} s wall, {} steps, {} rhs calls\n", sc.name, controller,
+  std::cout << fmt::format("{} / {}: {} in {:.3f} s wall, {}, {} steps, {} rhs calls\n", sc.name, controller,
                            ok ? "complete" : out.result.interrupted ? "INTERRUPTED" : "INCOMPLETE",
-                           out.result.wall_time_s, out.result.steps, out.result.rhs_calls);
+                           out.result.wall_time_s, enum_name(integrator_names(), out.result.integrator),
+                           out.result.steps, out.result.rhs_calls);
   for (const auto& [name, value] : out.metrics) std::cout << fmt::format("  {:<36} {:.6g}\n", name, value);
   std::cout << fmt::format("results in {}\n", dir.string());
   if (!ok && !out.result.interrupted) exit_status() = kExitDiverged;

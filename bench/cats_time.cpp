@@ -36,6 +36,7 @@ class CountingPlant final : public cats::Plant {
   [[nodiscard]] std::span<const std::string_view> state_names() const noexcept override { return inner_.state_names(); }
   void initial_state(std::span<double> x) const noexcept override { inner_.initial_state(x); }
   void state_scale(std::span<double> scale) const noexcept override { inner_.state_scale(scale); }
+  [[nodiscard]] bool stiff() const noexcept override { return inner_.stiff(); }  // "auto" picks the same method
   void derivative(double t_s, std::span<const double> x, double u_v, std::span<double> dxdt) const noexcept override {
     ++calls_;
     inner_.derivative(t_s, x, u_v, dxdt);

@@ -139,7 +139,8 @@ std::unique_ptr<Plant> make_plant(const Scenario& sc) {
 
 const NameTable<IntegratorMethod>& integrator_names() {
   static const NameTable<IntegratorMethod> t = {
-      {"rk4", IntegratorMethod::rk4}, {"dopri5", IntegratorMethod::dopri5}, {"cvode", IntegratorMethod::cvode}};
+      {"rk4", IntegratorMethod::rk4}, {"dopri5", IntegratorMethod::dopri5}, {"cvode", IntegratorMethod::cvode},
+      {"auto", IntegratorMethod::automatic}};
   return t;
 }
 const NameTable<ControlMode>& control_mode_names() {

@@ -235,16 +235,26 @@ double Dobapc::sampled_command(std::span<const double> xc, const Measurement& y,
 
 void Dobapc::advance(std::span<double> xc, const Measurement& y, const Reference& r, double /*u_applied_v*/,
                      double period_s) const noexcept {
-  const double t_old = xc[1], b_old = xc[2];
-  // Forward Euler on the rates, with α_d for zoh (dobapc.hpp).
+  const double x_old[3] = {xc[0], xc[1], xc[2]};
+  euler_step(x_old, terms(xc, y, r, observer_gain_ratio(period_s)), period_s, xc);
+}
+
+double Dobapc::sampled_command_and_advance(std::span<const double> xc, const Measurement& y, const Reference& r,
+                                           double limit_v, double period_s, std::span<double> xc_next) const noexcept {
   const Terms k = terms(xc, y, r, observer_gain_ratio(period_s));
-  xc[0] += period_s * k.x2_hat_dot;
-  xc[1] += period_s * k.t_hat_dot;
-  xc[2] += period_s * k.b_hat_dot;
+  euler_step(xc, k, period_s, xc_next);
+  return limit_command(k.u_v, limit_v);
+}
+
+void Dobapc::euler_step(std::span<const double> xc, const Terms& k, double period_s, std::span<double> xc_next) const noexcept {
+  // Forward Euler on the rates, with α_d for zoh (dobapc.hpp).
+  xc_next[0] = xc[0] + period_s * k.x2_hat_dot;
+  xc_next[1] = xc[1] + period_s * k.t_hat_dot;
+  xc_next[2] = xc[2] + period_s * k.b_hat_dot;
   // eq. (12) after a discrete step: clamp into the bounds. An update that is not a number (the
   // observer has already diverged, which the simulator reports) keeps the previous, bounded value.
-  xc[1] = std::isnan(xc[1]) ? t_old : std::clamp(xc[1], t_min_, t_max_);
-  xc[2] = std::isnan(xc[2]) ? b_old : std::clamp(xc[2], b_min_, b_max_);
+  xc_next[1] = std::isnan(xc_next[1]) ? xc[1] : std::clamp(xc_next[1], t_min_, t_max_);
+  xc_next[2] = std::isnan(xc_next[2]) ? xc[2] : std::clamp(xc_next[2], b_min_, b_max_);
 }
 
 void Dobapc::signals(std::span<const double> xc, const Measurement& y, const Reference& r,

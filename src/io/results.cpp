@@ -44,7 +44,7 @@ std::string metrics_json(const Scenario& scenario, const RunOutput& run) {
   j["controller"] = run.controller;
   j["plant"] = scenario.plant_model;
   j["mode"] = enum_name(control_mode_names(), scenario.sim.mode);
-  j["integrator"] = enum_name(integrator_names(), scenario.sim.integrator.method);
+  j["integrator"] = enum_name(integrator_names(), run.result.integrator);  // "auto" resolved
   j["complete"] = run.result.complete;
   if (!run.result.complete) {
     j["interrupted"] = run.result.interrupted;  // stopped by SIGINT / SIGTERM, not diverged

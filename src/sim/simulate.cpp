@@ -192,14 +192,16 @@ SimulationResult simulate(const Plant& plant, const Controller& controller, cons
   RowEmitter emitter(loop, sampled ? &sampled_state : nullptr, sink);
   emitter.begin(outputs.size());
 
-  const auto integrator = make_integrator(system, settings.integrator, scale);
+  const IntegratorSettings method = resolve_integrator(settings.integrator, plant.stiff() || controller.stiff_loop());
+  result.integrator = method.method;
+  const auto integrator = make_integrator(system, method, scale);
   Outcome outcome(result.state_names);
   const double eps = 1e-9 * std::min(settings.output_period_s, sampled ? ts : settings.output_period_s);
   Scheduler schedule(outputs, sampled ? ts : 0.0, plant.breakpoints_s(), eps);
 
   State z_out(n + m);
+  State xc_next(m);  // the controller's memory after the sample being processed
   double t = 0.0;
-  double u_sample_v = 0.0;  // the limited command of this sample, before DAC and delay
   bool restart = true;
   RunStatus status = RunStatus::ok;
   while (status == RunStatus::ok) {
@@ -212,12 +214,13 @@ SimulationResult simulate(const Plant& plant, const Controller& controller, cons
     const bool at_sample = schedule.sample_due(t);
     const bool at_output = schedule.output_due(t);
     if (schedule.take_breakpoints(t)) restart = true;
-    Measurement y_sensed{};
-    Reference r{};
     if (at_sample) {
-      r = reference_at(reference_m, t);
-      y_sensed = io.sense(sampled_state, plant.measure(t, loop.plant_part(z)));
-      u_sample_v = limit_command(controller.sampled_command(loop.controller_part(z), y_sensed, r, ts), settings.command_limit_v);
+      const Reference r = reference_at(reference_m, t);
+      const Measurement y_sensed = io.sense(sampled_state, plant.measure(t, loop.plant_part(z)));
+      // The limited command of this sample (before DAC and delay) and the memory after it, in one
+      // call; the memory is written after the row of this instant, which logs it as it was.
+      const double u_sample_v = controller.sampled_command_and_advance(loop.controller_part(z), y_sensed, r, settings.command_limit_v,
+                                                          ts, std::span<double>(xc_next.data(), m));
       if (!std::isfinite(u_sample_v)) {
         status = outcome.fail(RunStatus::diverged, t, z, "the controller's command is not finite");
         break;
@@ -231,8 +234,7 @@ SimulationResult simulate(const Plant& plant, const Controller& controller, cons
       if (progress) progress(t / settings.duration_s);
     }
     if (at_sample) {
-      std::span<double> xc(z.data() + n, m);
-      controller.advance(xc, y_sensed, r, u_sample_v, ts);
+      std::copy(xc_next.begin(), xc_next.begin() + static_cast<std::ptrdiff_t>(m), z.begin() + static_cast<std::ptrdiff_t>(n));
       schedule.sample_done();
       restart = true;
     }

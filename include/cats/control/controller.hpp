@@ -8,6 +8,7 @@
 // so one controller object runs in both modes and at any period, and a continuous-mode call
 // (command, derivative, the linearisation's right-hand side) never depends on a sample period.
 // A controller sees only Measurement (sensors) and Reference, never the load or the damping.
+#include <algorithm>
 #include <array>
 #include <cassert>
 #include <cstddef>
@@ -76,6 +77,19 @@ class Controller {
   virtual void advance(std::span<double> xc, const Measurement& y, const Reference& r,
                        double u_applied_v, double period_s) const noexcept;
 
+  // Sampled mode in one call, at a sample: the limited sampled_command() (returned) and the memory
+  // advance() would leave for it, written to xc_next (xc's size; xc itself is unchanged, as the row
+  // of the sample instant logs it). The default calls both; a controller whose two share their work
+  // (dobapc's terms) overrides it to compute that once, with the same result to the bit.
+  virtual double sampled_command_and_advance(std::span<const double> xc, const Measurement& y, const Reference& r,
+                                             double limit_v, double period_s, std::span<double> xc_next) const noexcept;
+
+  // Whether this controller makes the closed loop stiff: eigenvalues far faster than the motion
+  // it tracks (a high-gain observer, a fast sliding surface), so that an explicit method's step is
+  // bounded by stability, not accuracy. [integrator] method = "auto" runs a stiff loop with CVODE's
+  // BDF and any other with dopri5 (docs/integrators.md). Default false.
+  [[nodiscard]] virtual bool stiff_loop() const noexcept { return false; }
+
   // Problems its parameters have in this loop only (PID's τ = 0 needs sampled mode, ADRC's Euler
   // ESO ω_o·Ts < 2), each {key, expected, got}; empty by default. run_scenario() checks it, and
   // the registry's factories build with the scenario's loop.
@@ -116,6 +130,15 @@ inline void Controller::advance(std::span<double> xc, const Measurement& y, cons
   const std::span<double> dxc(rate.data(), xc.size());
   derivative(xc, y, r, u_applied_v, dxc);
   for (std::size_t i = 0; i < xc.size(); ++i) xc[i] += period_s * dxc[i];
+}
+
+inline double Controller::sampled_command_and_advance(std::span<const double> xc, const Measurement& y,
+                                                      const Reference& r, double limit_v, double period_s,
+                                                      std::span<double> xc_next) const noexcept {
+  const double u_applied = limit_command(sampled_command(xc, y, r, period_s), limit_v);
+  std::copy(xc.begin(), xc.end(), xc_next.begin());
+  advance(xc_next, y, r, u_applied, period_s);
+  return u_applied;
 }
 
 }  // namespace cats

@@ -112,6 +112,11 @@ class Dobapc final : public Controller {
   // their bounds so that the projection eq. (12) holds after a discrete update too.
   void advance(std::span<double> xc, const Measurement& y, const Reference& r, double u_applied_v,
                double period_s) const noexcept override;
+  // One terms() for both.
+  double sampled_command_and_advance(std::span<const double> xc, const Measurement& y, const Reference& r,
+                                     double limit_v, double period_s, std::span<double> xc_next) const noexcept override;
+  // α = 2000 1/s (observer) and λ = 250 1/s (sliding surface) against a 0.1 Hz load: stiff.
+  [[nodiscard]] bool stiff_loop() const noexcept override { return true; }
   [[nodiscard]] std::span<const std::string_view> signal_names() const noexcept override { return kSignalNames; }
   void signals(std::span<const double> xc, const Measurement& y, const Reference& r,
                std::span<double> out) const noexcept override;
@@ -137,6 +142,10 @@ class Dobapc final : public Controller {
   [[nodiscard]] double observer_gain_ratio(double period_s) const noexcept;
 
  private:
+  // advance()'s update from the memory xc and its terms k, into xc_next (may be xc's storage only
+  // if xc is a copy).
+  void euler_step(std::span<const double> xc, const Terms& k, double period_s, std::span<double> xc_next) const noexcept;
+
   DobapcParams p_;
   double t_min_, t_max_;
   double b_min_, b_max_;

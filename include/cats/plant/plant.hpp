@@ -43,6 +43,10 @@ class Plant {
   // Times at which the right-hand side jumps or kinks by design (a valve switching, say): the
   // simulator stops there and restarts its integrator, as at a new sample. Called once per run.
   [[nodiscard]] virtual std::vector<double> breakpoints_s() const { return {}; }
+  // Whether the plant's own dynamics are stiff (the rig's hose volumes, relief valve and seals):
+  // [integrator] method = "auto" then runs it with CVODE whatever the controller (Controller::
+  // stiff_loop(), docs/integrators.md). Default false.
+  [[nodiscard]] virtual bool stiff() const noexcept { return false; }
 
   // True when x has left the region where the model means anything (beyond the check for
   // non-finite values, which the simulator does itself). Writes a short reason.

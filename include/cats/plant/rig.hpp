@@ -219,6 +219,8 @@ class RigPlant final : public Plant {
   [[nodiscard]] bool pair_a_active(double t_s) const noexcept;
   // The reversal and the end of the directional valve's transition.
   [[nodiscard]] std::vector<double> breakpoints_s() const override;
+  // Hose volumes, relief valve and seals: stiff ("auto" runs it with cvode).
+  [[nodiscard]] bool stiff() const noexcept override { return true; }
   // Cap-side piston area in use.
   [[nodiscard]] double cap_area_m2() const noexcept { return cap_area_; }
 

@@ -15,6 +15,7 @@ enum class IntegratorMethod {
   rk4,     // classical fixed-step Runge–Kutta (Boost.Odeint runge_kutta4)
   dopri5,  // adaptive Dormand–Prince 5(4) with error control (Boost.Odeint)
   cvode,   // SUNDIALS CVODE: variable-order BDF, Newton with a dense direct solver (stiff plants)
+  automatic,  // "auto": cvode for a stiff loop (Plant::stiff(), Controller::stiff_loop()), dopri5 otherwise
 };
 
 // How a run, or one integrator call, ended.
@@ -34,6 +35,14 @@ struct IntegratorSettings {
   double abs_tol = 1e-8;     // dopri5, cvode: absolute tolerance, in units of each state's typical scale
   double max_step_s = 1e-3;  // dopri5, cvode: largest step
 };
+
+// The method "auto" stands for in a loop that is stiff or not (docs/integrators.md): cvode or
+// dopri5, with the other settings as given (max_step_s caps either method's step); any other
+// method is returned as it is.
+[[nodiscard]] inline IntegratorSettings resolve_integrator(IntegratorSettings s, bool stiff) noexcept {
+  if (s.method == IntegratorMethod::automatic) s.method = stiff ? IntegratorMethod::cvode : IntegratorMethod::dopri5;
+  return s;
+}
 
 // Bounds on the work one run may ask for, so that a typo (output_period_s = 1e-300) is an error
 // before anything runs, not a hang. A scenario's [limits] section raises or lowers them;
@@ -65,6 +74,7 @@ struct SimulationResult {
   std::vector<std::string> state_names;
   std::vector<double> final_state;  // closed-loop state z at end_time_s
   double wall_time_s = 0.0;
+  IntegratorMethod integrator = IntegratorMethod::dopri5;  // the method that ran ("auto" resolved)
   std::size_t steps = 0;      // accepted integrator steps
   std::size_t rhs_calls = 0;  // evaluations of the closed loop's right-hand side (Jacobians included)
 };

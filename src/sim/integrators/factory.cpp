@@ -9,6 +9,7 @@ std::unique_ptr<Integrator> make_integrator(const OdeSystem& system, const Integ
     case IntegratorMethod::rk4: return integrators::make_rk4(system, settings);
     case IntegratorMethod::dopri5: return integrators::make_dopri5(system, settings, scale);
     case IntegratorMethod::cvode: return integrators::make_cvode(system, settings, scale);
+    case IntegratorMethod::automatic: break;  // simulate() resolves it (resolve_integrator)
   }
   return integrators::make_dopri5(system, settings, scale);
 }
