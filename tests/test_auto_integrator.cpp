@@ -88,6 +88,13 @@ TEST(AutoIntegrator, PicksCvodeForDobapcAndDopri5ForPid) {
   }
 }
 
+// Sampled, dobapc's memory is advanced by its discrete law, not integrated: only the plant is.
+TEST(AutoIntegrator, SampledDobapcOnTheReducedPlantRunsDopri5) {
+  const RunOutput out = run_paper({"scenario.duration_s=0.2", "integrator.method=auto", "control.mode=sampled"}, "dobapc");
+  ASSERT_TRUE(out.result.complete) << out.result.error;
+  EXPECT_EQ(out.result.integrator, IntegratorMethod::dopri5);
+}
+
 // The property "auto" rests on: dobapc's loop is stiff, so at the same tolerance BDF takes far
 // fewer right-hand sides than dopri5, whose step is held near the stability bound (≈ 1 step per
 // ms whatever the tolerance). PID's loop is not: there dopri5 is the more accurate at equal

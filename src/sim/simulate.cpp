@@ -192,7 +192,9 @@ SimulationResult simulate(const Plant& plant, const Controller& controller, cons
   RowEmitter emitter(loop, sampled ? &sampled_state : nullptr, sink);
   emitter.begin(outputs.size());
 
-  const IntegratorSettings method = resolve_integrator(settings.integrator, plant.stiff() || controller.stiff_loop());
+  // Sampled, the controller's memory is not integrated: only the plant's stiffness counts.
+  const IntegratorSettings method =
+      resolve_integrator(settings.integrator, plant.stiff() || (!sampled && controller.stiff_loop()));
   result.integrator = method.method;
   const auto integrator = make_integrator(system, method, scale);
   Outcome outcome(result.state_names);

@@ -87,7 +87,8 @@ class Controller {
   // Whether this controller makes the closed loop stiff: eigenvalues far faster than the motion
   // it tracks (a high-gain observer, a fast sliding surface), so that an explicit method's step is
   // bounded by stability, not accuracy. [integrator] method = "auto" runs a stiff loop with CVODE's
-  // BDF and any other with dopri5 (docs/integrators.md). Default false.
+  // BDF and any other with dopri5 (docs/integrators.md); in sampled mode, where the memory is not
+  // integrated, only Plant::stiff() counts. Default false.
   [[nodiscard]] virtual bool stiff_loop() const noexcept { return false; }
 
   // Problems its parameters have in this loop only (PID's τ = 0 needs sampled mode, ADRC's Euler
