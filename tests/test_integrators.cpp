@@ -12,6 +12,7 @@
 
 #include "cats/control/pid.hpp"
 #include "cats/plant/reduced.hpp"
+#include "cats/names.hpp"
 #include "cats/run.hpp"
 #include "support.hpp"
 
@@ -19,10 +20,8 @@ namespace cats {
 namespace {
 
 std::string method_name(IntegratorMethod m) {
-  switch (m) {
-    case IntegratorMethod::rk4: return "rk4";
-    case IntegratorMethod::dopri5: return "dopri5";
-    case IntegratorMethod::cvode: return "cvode";
+  for (const auto& [name, method] : integrator_names()) {
+    if (method == m) return name;
   }
   return "?";
 }

@@ -220,7 +220,8 @@ TEST(ScenarioLimits, LoweredCapRejectsAndRaisedCapAccepts) {
   EXPECT_THAT(rejects({"limits.max_output_rows=9999"}),
               AllOf(HasSubstr("scenario.output_period_s"), HasSubstr("at most 9999 output rows"),
                     HasSubstr("limits.max_output_rows")));
-  EXPECT_THAT(rejects({"limits.max_steps=5000"}), AllOf(HasSubstr("integrator.max_step_s"), HasSubstr("limits.max_steps")));
+  // paper.toml: 10 s at max_step_s = 0.1 asks for 100 steps.
+  EXPECT_THAT(rejects({"limits.max_steps=50"}), AllOf(HasSubstr("integrator.max_step_s"), HasSubstr("limits.max_steps")));
   EXPECT_THAT(rejects({"control.mode=\"sampled\"", "limits.max_samples=100"}),
               AllOf(HasSubstr("control.sample_period_s"), HasSubstr("limits.max_samples")));
   // Above the defaults (1e7 rows, 1e9 steps, 1e8 samples):
@@ -242,7 +243,7 @@ TEST(ScenarioLimits, SimulateRejectsWorkBeyondTheLimits) {
   sc.sim.limits.max_output_rows = 100;
   EXPECT_THROW((void)run_scenario(sc, "pid"), std::invalid_argument);
   sc.sim.limits = WorkLimits{};
-  sc.sim.limits.max_steps = 100;
+  sc.sim.limits.max_steps = 50;  // 10 s / max_step_s 0.1 = 100 steps
   EXPECT_THROW((void)run_scenario(sc, "pid"), std::invalid_argument);
   sc.sim.limits = WorkLimits{};
   EXPECT_TRUE(run_scenario(sc, "pid").result.complete);

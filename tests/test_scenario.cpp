@@ -81,7 +81,8 @@ TEST(ScenarioPaper, ParsesToTables1And2) {
   expect_paper(sc);
   EXPECT_EQ(sc.name, "paper");
   EXPECT_EQ(sc.sim.output_period_s, 1e-3);
-  EXPECT_EQ(sc.sim.integrator.method, IntegratorMethod::dopri5);
+  EXPECT_EQ(sc.sim.integrator.method, IntegratorMethod::automatic);  // cvode for dobapc, dopri5 for pid
+  EXPECT_EQ(sc.sim.integrator.max_step_s, 0.1);
   EXPECT_EQ(sc.sim.integrator.rel_tol, 1e-9);
   EXPECT_EQ(sc.sim.integrator.abs_tol, 1e-9);
 }
