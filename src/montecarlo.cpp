@@ -262,6 +262,7 @@ void check_draws(const MonteCarloSpec& spec, const std::vector<std::vector<doubl
   const std::vector<KeyDescription> described = describe_scenario_keys();
   for (std::size_t k = 0; k < spec.keys.size(); ++k) {
     const SampledKey& s = spec.keys[k];
+    if (is_array_table_key(s.key)) continue;  // fault[i].key: ranges checked by loading (validate_sweep)
     const auto dot = s.key.rfind('.');
     const std::string_view section = std::string_view(s.key).substr(0, dot), name = std::string_view(s.key).substr(dot + 1);
     // "load (type = \"step\")" is a key of [load] too.
@@ -285,6 +286,11 @@ void check_draws(const MonteCarloSpec& spec, const std::vector<std::vector<doubl
       }
     }
   }
+}
+
+bool is_array_table_key(std::string_view key) {
+  const auto dot = key.rfind('.');
+  return dot != std::string_view::npos && key.substr(0, dot).find('[') != std::string_view::npos;
 }
 
 bool is_controller_key(std::string_view key) {

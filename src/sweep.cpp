@@ -169,7 +169,24 @@ void validate_sweep(const SweepSpec& spec) {
   }
   if (mc.active() && mc.runs == 0) throw ScenarioError("--runs: expected an integer >= 1 with --sample");
   (void)sweep_runs(spec);  // before any value is loaded: a grid too large is refused at once
-  if (mc.active()) check_draws(mc, draw_samples(mc));
+  if (mc.active()) {
+    const std::vector<std::vector<double>> draws = draw_samples(mc);
+    check_draws(mc, draws);
+    // A key of a [[fault]] table: its smallest and largest draw, each alone on the base scenario.
+    for (std::size_t k = 0; k < mc.keys.size(); ++k) {
+      if (!is_array_table_key(mc.keys[k].key)) continue;
+      const auto [lo, hi] = std::minmax_element(draws.begin(), draws.end(),
+                                                [&](const auto& a, const auto& b) { return a[k] < b[k]; });
+      for (const double v : {(*lo)[k], (*hi)[k]}) {
+        try {
+          (void)load_scenario(spec.scenario, {fmt::format("{}={}", mc.keys[k].key, v)});
+        } catch (const ScenarioError& e) {
+          throw ScenarioError(fmt::format("--sample {}: {}: the draw {} is refused: {}", mc.keys[k].key,
+                                          mc.keys[k].dist.text(), v, e.what()));
+        }
+      }
+    }
+  }
   for (const auto& axis : spec.axes) {
     // Every value of every key alone on the base scenario: an unknown key or a malformed value
     // is refused here; a value out of range is left for its row.

@@ -243,6 +243,58 @@ TEST(MonteCarlo, ADrawnPlantKeyChangesThePlantAndNotTheControllersModel) {
   EXPECT_EQ(gain.params<DobapcParams>("dobapc").alpha, 1500.0);
 }
 
+// fault[i].key reaches the i-th [[fault]] table: --set changes it, a draw is checked by loading
+// the scenario with its extremes, and a missing table or a refused draw is an error naming the key.
+TEST(MonteCarlo, AFaultKeyIsSetAndDrawnByItsIndex) {
+  test::TempDir dir;
+  const fs::path file = dir.write(
+      "bias.toml", test::read_text(test::paper_scenario()) +
+                       "\n[[fault]]\nkind = \"bias\"\ntarget = \"x\"\noffset_m = 1e-4\nstart_s = 2.0\nend_s = 4.0\n"
+                       "\n[[fault]]\nkind = \"gain_loss\"\nfactor = 0.5\nstart_s = 1.0\n");
+  const Scenario sc = load_scenario(file, {"fault[1].factor=0.25", "fault[0].start_s=3"});
+  ASSERT_EQ(sc.sim.faults.size(), 2u);
+  EXPECT_EQ(sc.sim.faults[0].start_s, 3.0);
+  EXPECT_EQ(sc.sim.faults[0].end_s, 4.0);  // the other keys of the table are kept
+  EXPECT_EQ(sc.sim.faults[0].value, 1e-4);
+  EXPECT_EQ(sc.sim.faults[1].value, 0.25);
+  auto load_error = [&](const std::string& set) -> std::string {
+    try {
+      (void)load_scenario(file, {set});
+    } catch (const ScenarioError& e) {
+      return e.what();
+    }
+    return "";
+  };
+  EXPECT_NE(load_error("fault[2].factor=0.5").find("expected an index below 2"), std::string::npos);
+  EXPECT_NE(load_error("fault[x].factor=0.5").find("name[index]"), std::string::npos);
+  EXPECT_NE(load_error("fault[-1].factor=0.5").find("name[index]"), std::string::npos);
+  EXPECT_NE(load_error("plant[0].factor=0.5").find("no [[plant]] tables"), std::string::npos);
+  EXPECT_NE(load_error("fault[1].factor=1.5").find("fault[1].factor"), std::string::npos);  // gain_loss ≤ 1
+
+  SweepSpec spec;
+  spec.scenario = file;
+  spec.controllers = {"pid"};
+  auto sweep_error = [&](const std::vector<std::string>& keys) -> std::string {
+    spec.monte_carlo = spec_of(keys, 20, false);
+    try {
+      validate_sweep(spec);
+    } catch (const ScenarioError& e) {
+      return e.what();
+    }
+    return "";
+  };
+  EXPECT_EQ(sweep_error({"fault[0].start_s=uniform(0.5,3.5)", "fault[1].factor=uniform(0.1,0.9)"}), "");
+  // Onsets after the table's end_s = 4 are refused, naming the key and the draw.
+  const std::string late = sweep_error({"fault[0].start_s=uniform(0.5,6)"});
+  EXPECT_NE(late.find("--sample fault[0].start_s"), std::string::npos) << late;
+  EXPECT_NE(late.find("end_s"), std::string::npos) << late;
+  EXPECT_NE(sweep_error({"fault[1].factor=uniform(0.5,1.5)"}).find("fault[1].factor"), std::string::npos);
+  // A fault key is not a controller's: the controllers' parameters are read without it.
+  EXPECT_FALSE(is_controller_key("fault[0].start_s"));
+  EXPECT_TRUE(is_array_table_key("fault[0].start_s"));
+  EXPECT_FALSE(is_array_table_key("plant.bulk_modulus_pa"));
+}
+
 // ---- through the CLI ----
 
 std::vector<std::string> csv_lines(const fs::path& file) {

@@ -16,6 +16,8 @@
 //   resonance, −0.9 ± 172i, carries the error)   rig-clockwise dobapc 8.9e-4, 1.3e-4
 //   rig-clockwise pid 1.3e-6, 2.6e-7 rig-reversal dobapc 9.3e-5, 1.3e-4   rig-reversal pid 1.3e-7, 1.6e-6
 //   sine-tracking dobapc 8.7e-7, 5.1e-7   sine-tracking pid 5.6e-5, 3.8e-6
+// rig-plc.toml came later (recorded at 57e648c, so d_rec = d_new): dobapc 6.9e-3 (max_abs_b_hat),
+// pid 0 against the 1e-11 run (its quantised sensors hide the integrator's error): 1e-6 then.
 // (command: scripts/shipped-tolerances.py build/cats). Steps are printed, not compared.
 #include <gtest/gtest.h>
 
@@ -71,7 +73,8 @@ double tolerance(const std::string& id) {
       {"paper-plc.toml/dobapc", 8e-2},   {"paper-plc.toml/pid", 3e-5},     {"paper-rig.toml/dobapc", 9e-3},
       {"paper-rig.toml/pid", 5e-6},      {"paper.toml/dobapc", 3e-6},      {"paper.toml/pid", 8e-5},
       {"rig-clockwise.toml/dobapc", 4e-3}, {"rig-clockwise.toml/pid", 5e-6}, {"rig-reversal.toml/dobapc", 7e-4},
-      {"rig-reversal.toml/pid", 6e-6},   {"sine-tracking.toml/dobapc", 5e-6}, {"sine-tracking.toml/pid", 2e-4}};
+      {"rig-reversal.toml/pid", 6e-6},   {"sine-tracking.toml/dobapc", 5e-6}, {"sine-tracking.toml/pid", 2e-4},
+      {"rig-plc.toml/dobapc", 5e-2},     {"rig-plc.toml/pid", 1e-6}};
   for (const auto& [name, tol] : table) {
     if (name == id) return tol;
   }

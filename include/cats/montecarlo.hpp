@@ -92,7 +92,12 @@ inline constexpr double kZ95 = 1.959963984540054;  // Φ⁻¹(0.975)
 
 // Each key's range from the registry: ScenarioError naming the key when it is not a real-valued
 // key, when a bounded distribution's support leaves the range, or when a draw does (its run and value).
+// A key of an array of tables (fault[i].start_s: is_array_table_key) has no registry entry: the
+// sweep checks it by loading the scenario with its smallest and largest draw (validate_sweep).
 void check_draws(const MonteCarloSpec& spec, const std::vector<std::vector<double>>& draws);
+
+// Whether "name[i].key" names a key of the i-th table of an array of tables ([[fault]]).
+[[nodiscard]] bool is_array_table_key(std::string_view key);
 
 // Whether "section.key" is a key of a registered controller's own section (pid.*, dobapc.model.*).
 [[nodiscard]] bool is_controller_key(std::string_view key);

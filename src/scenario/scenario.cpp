@@ -4,6 +4,7 @@
 // (their registry entries).
 #include "cats/scenario/scenario.hpp"
 
+#include <optional>
 #include <set>
 
 #include <fmt/format.h>
@@ -18,6 +19,17 @@ namespace cats {
 namespace {
 using detail::Section;
 using detail::section;
+
+// "[i]" with a decimal i of at most 6 digits (no sign, no spaces), or nothing.
+std::optional<std::size_t> parse_index(std::string_view text) {
+  if (text.size() < 3 || text.size() > 8 || text.front() != '[' || text.back() != ']') return std::nullopt;
+  std::size_t i = 0;
+  for (const char c : text.substr(1, text.size() - 2)) {
+    if (c < '0' || c > '9') return std::nullopt;
+    i = i * 10 + static_cast<std::size_t>(c - '0');
+  }
+  return i;
+}
 
 void apply_override(toml::table& root, const std::string& text) {
   const auto eq = text.find('=');
@@ -56,6 +68,25 @@ void apply_override(toml::table& root, const std::string& text) {
   for (auto dot = rest.find('.'); dot != std::string_view::npos; dot = rest.find('.')) {
     const std::string part(rest.substr(0, dot));
     rest.remove_prefix(dot + 1);
+    // name[i]: the i-th table of an array of tables the scenario has ([[fault]]); --set changes
+    // a key of a table that exists, it never adds one.
+    if (const auto open = part.find('['); open != std::string::npos) {
+      const std::string name = part.substr(0, open);
+      const std::optional<std::size_t> index = parse_index(std::string_view(part).substr(open));
+      if (name.empty() || !index) {
+        throw ScenarioError(fmt::format("--set {}: '{}': expected name[index] with a decimal index", path, part));
+      }
+      toml::array* arr = target->get(name) != nullptr ? target->get(name)->as_array() : nullptr;
+      if (arr == nullptr || !arr->is_array_of_tables()) {
+        throw ScenarioError(fmt::format("--set {}: the scenario has no [[{}]] tables", path, name));
+      }
+      if (*index >= arr->size()) {
+        throw ScenarioError(fmt::format("--set {}: expected an index below {} (the scenario's [[{}]] tables), got {}", path,
+                                        arr->size(), name, *index));
+      }
+      target = arr->get(*index)->as_table();
+      continue;
+    }
     toml::node* n = target->get(part);
     if (!n) n = &target->insert_or_assign(part, toml::table{}).first->second;
     if (!n->is_table()) throw ScenarioError(fmt::format("--set {}: '{}' is not a table", path, part));
