@@ -7,14 +7,22 @@
 
 namespace cats {
 
-double valve_root_sqrt_pa(const ReducedParams& p, double u_v, double p1_pa) noexcept {
+double valve_root_sqrt_pa(const ReducedParams& p, double u_v, double p1_pa, double supply_pa) noexcept {
   // eq. (4): σ(x_v) with x_v = kv·u and kv > 0, so the sign of u picks the edge.
-  const double dp = u_v >= 0.0 ? p.supply_pressure_pa - p1_pa : p1_pa - p.tank_pressure_pa;
+  const double dp = u_v >= 0.0 ? supply_pa - p1_pa : p1_pa - p.tank_pressure_pa;
   return std::copysign(std::sqrt(std::abs(dp)), dp);
 }
 
+double valve_root_sqrt_pa(const ReducedParams& p, double u_v, double p1_pa) noexcept {
+  return valve_root_sqrt_pa(p, u_v, p1_pa, p.supply_pressure_pa);
+}
+
+double valve_flow_m3_per_s(const ReducedParams& p, double u_v, double p1_pa, double supply_pa) noexcept {
+  return p.valve_gain_m3_per_s_v_sqrt_pa * valve_root_sqrt_pa(p, u_v, p1_pa, supply_pa) * u_v;
+}
+
 double valve_flow_m3_per_s(const ReducedParams& p, double u_v, double p1_pa) noexcept {
-  return p.valve_gain_m3_per_s_v_sqrt_pa * valve_root_sqrt_pa(p, u_v, p1_pa) * u_v;
+  return valve_flow_m3_per_s(p, u_v, p1_pa, p.supply_pressure_pa);
 }
 
 ReducedPlant::ReducedPlant(ReducedParams params, ReducedInitialState initial, Signal load_force_n,
@@ -66,18 +74,25 @@ void ReducedPlant::state_scale(std::span<double> scale) const noexcept {
 
 void ReducedPlant::derivative(double t_s, std::span<const double> x, double u_v,
                               std::span<double> dxdt) const noexcept {
+  conditioned_derivative(t_s, x, u_v, PlantCondition{}, dxdt);
+}
+
+void ReducedPlant::conditioned_derivative(double t_s, std::span<const double> x, double u_v, const PlantCondition& c,
+                                          std::span<double> dxdt) const noexcept {
   const double J = p_.inertia_kg_m2;
   const double A = p_.piston_area_m2;
   const double L = p_.lever_arm_m;
-  const double torque = load_torque_nm(t_s);
+  double torque = load_torque_nm(t_s);
+  // Nominal: every condition term below leaves the arithmetic exactly the fault-free one.
+  if (c.extra_load_torque_nm != 0.0) torque += c.extra_load_torque_nm;
   // eq. (7), first two rows.
   dxdt[0] = x[1];
   dxdt[1] = 2.0 * A * L * L / J * (x[2] - p_.passive_pressure_pa) - L / J * torque -
             p_.damping_n_m_s / J * x[1];
   // eq. (2), (5), (8): each of the two active chambers takes half the valve flow.
   const double h = (p_.initial_volume_m3 + A * x[0]) / p_.bulk_modulus_pa;
-  const double q = valve_flow_m3_per_s(p_, u_v, x[2]);
-  dxdt[2] = (-A * x[1] - p_.leakage_m3_per_s_pa * x[2] + 0.5 * q) / h;
+  const double q = valve_flow_m3_per_s(p_, u_v, x[2], conditioned_supply_pa(p_.supply_pressure_pa, c));
+  dxdt[2] = (-A * x[1] - p_.leakage_m3_per_s_pa * c.leakage_factor * x[2] + 0.5 * q) / h;
 }
 
 Measurement ReducedPlant::measure(double t_s, std::span<const double> x) const noexcept {

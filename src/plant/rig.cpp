@@ -83,13 +83,15 @@ double RigPlant::cylinder_displacement_m(std::size_t i, double phi) const noexce
   return strut_length_m(r_.geometry.cylinders[i], phi) - mid_length_m_[i];
 }
 
-double RigPlant::bulk_modulus_pa(double p_pa) const noexcept {
+double RigPlant::bulk_modulus_pa(double p_pa) const noexcept { return bulk_modulus_pa(p_pa, r_.oil.air_fraction); }
+
+double RigPlant::bulk_modulus_pa(double p_pa, double air_fraction) const noexcept {
   const RigOil& o = r_.oil;
   if (o.ideal) return p_.bulk_modulus_pa;
   // Oil with entrained air whose volume follows p·V^κ = const; below a tenth of an atmosphere
   // (cavitation, outside this model) the absolute pressure is clamped in this temporary.
   const double p_abs = std::max(p_pa + o.atmospheric_pressure_pa, 0.1 * o.atmospheric_pressure_pa);
-  const double air = o.air_fraction * std::pow(o.atmospheric_pressure_pa / p_abs, 1.0 / o.polytropic_exponent);
+  const double air = air_fraction * std::pow(o.atmospheric_pressure_pa / p_abs, 1.0 / o.polytropic_exponent);
   return o.bulk_modulus_pa / (1.0 + air * o.bulk_modulus_pa / (o.polytropic_exponent * p_abs));
 }
 
@@ -121,7 +123,19 @@ double RigPlant::load_torque_nm(double t_s) const noexcept {
   return direction_sign(t_s) * load_lever_arm_m_ * load_force_n_.value(t_s);
 }
 
-RigTerms RigPlant::terms(double t_s, std::span<const double> x, double u_v) const noexcept {
+unsigned RigPlant::supported_conditions() const noexcept {
+  unsigned bits = kConditionSupply | kConditionLeakage | kConditionLoad;
+  if (!r_.oil.ideal) bits |= kConditionAir;
+  if (!r_.circuit.ideal) bits |= kConditionRelief;
+  if (!r_.servo_valve.ideal) bits |= kConditionSpoolBandwidth;
+  return bits;
+}
+
+double RigPlant::conditioned_load_torque_nm(double t_s, const PlantCondition& c) const noexcept {
+  return c.extra_load_torque_nm != 0.0 ? load_torque_nm(t_s) + direction_sign(t_s) * c.extra_load_torque_nm : load_torque_nm(t_s);
+}
+
+RigTerms RigPlant::terms(double t_s, std::span<const double> x, double u_v, const PlantCondition& c) const noexcept {
   RigTerms k{};
   const RigCylinders& cyl = r_.cylinders;
   const RigCircuit& cir = r_.circuit;
@@ -129,7 +143,7 @@ RigTerms RigPlant::terms(double t_s, std::span<const double> x, double u_v) cons
   const bool a_active = pair_a_active(t_s);
   const std::size_t active = a_active ? cap_a : cap_b;
   const std::size_t passive = a_active ? cap_b : cap_a;
-  const double pt = p_.tank_pressure_pa, ps = p_.supply_pressure_pa;
+  const double pt = p_.tank_pressure_pa, ps = conditioned_supply_pa(p_.supply_pressure_pa, c);
 
   // Node pressures as the physics sees them. Ideal circuit: the passive pair is exactly P2.
   std::array<double, kRigNodes> p{x[2], x[3], x[4], x[5], x[6], x[7]};
@@ -137,11 +151,12 @@ RigTerms RigPlant::terms(double t_s, std::span<const double> x, double u_v) cons
   k.frozen[passive] = cir.ideal;
   k.frozen[valve_line] = k.frozen[low_line] = cir.ideal;
   k.frozen[rod_a] = k.frozen[rod_b] = cyl.ideal;
-  for (std::size_t n = 0; n < kRigNodes; ++n) k.bulk_modulus_pa[n] = bulk_modulus_pa(p[n]);
+  const double air = c.air_fraction >= 0.0 ? c.air_fraction : r_.oil.air_fraction;
+  for (std::size_t n = 0; n < kRigNodes; ++n) k.bulk_modulus_pa[n] = bulk_modulus_pa(p[n], air);
 
   // Cylinders: kinematics, chamber volumes, leakage, forces.
   const double half = cyl.stroke_m / 2.0;
-  const double leak_in = (cyl.ideal ? p_.leakage_m3_per_s_pa : cyl.internal_leakage_m3_per_s_pa) * leak_factor_;
+  const double leak_in = (cyl.ideal ? p_.leakage_m3_per_s_pa : cyl.internal_leakage_m3_per_s_pa) * leak_factor_ * c.leakage_factor;
   const double leak_out = cyl.external_leakage_m3_per_s_pa * leak_factor_;
   const double A = cap_area_, Ar = rod_area_;
   for (std::size_t i = 0; i < 4; ++i) {
@@ -192,7 +207,7 @@ RigTerms RigPlant::terms(double t_s, std::span<const double> x, double u_v) cons
   const double p_port = cir.ideal ? p[active] : p[valve_line];
   const RigServoValve& sv = r_.servo_valve;
   if (sv.ideal) {
-    k.servo_flow_m3_per_s = valve_flow_m3_per_s(p_, u_v, p_port);
+    k.servo_flow_m3_per_s = valve_flow_m3_per_s(p_, u_v, p_port, ps);
   } else {
     const double xs = std::clamp(x[8], -sv.spool_limit_v, sv.spool_limit_v);
     const double open_pb = std::max(xs - sv.overlap_v, 0.0) + sv.null_leakage_v;
@@ -216,7 +231,9 @@ RigTerms RigPlant::terms(double t_s, std::span<const double> x, double u_v) cons
     const double q_bl = k_dir_ * (1.0 - d) * root_reg(p[low_line] - p[cap_b], dp_tr);
     const double q_orifice = k_orifice_ * root_reg(ps - p[low_line], dp_tr);
     const double span = cir.relief_full_open_pressure_pa - cir.relief_cracking_pressure_pa;
-    const double opening = std::clamp((p[low_line] - cir.relief_cracking_pressure_pa) / span, 0.0, 1.0);
+    const double opening = c.relief == ReliefState::stuck_open     ? 1.0
+                           : c.relief == ReliefState::stuck_closed ? 0.0
+                                                                   : std::clamp((p[low_line] - cir.relief_cracking_pressure_pa) / span, 0.0, 1.0);
     k.relief_flow_m3_per_s = k_relief_ * opening * root_reg(p[low_line] - pt, dp_tr);
     k.boundary_inflow_m3_per_s += q_orifice - k.relief_flow_m3_per_s;
     k.inflow_m3_per_s[valve_line] += k.servo_flow_m3_per_s - q_av - q_bv;
@@ -234,6 +251,8 @@ RigTerms RigPlant::terms(double t_s, std::span<const double> x, double u_v) cons
   } else {
     for (const Strut& s : r_.load_cylinders.cylinders) k.load_torque_nm += 0.5 * force * strut_lever_m(s, phi);
   }
+  // A load fault's torque acts on the box directly, in the sense of the design load.
+  if (c.extra_load_torque_nm != 0.0) k.load_torque_nm -= direction_sign(t_s) * c.extra_load_torque_nm;
   const RigBearing& b = r_.bearing;
   k.bearing_torque_nm = b.ideal ? p_.damping_n_m_s * omega
                                 : b.viscous_n_m_s * omega + b.coulomb_nm * std::tanh(omega / b.regularization_rad_s);
@@ -241,7 +260,12 @@ RigTerms RigPlant::terms(double t_s, std::span<const double> x, double u_v) cons
 }
 
 void RigPlant::derivative(double t_s, std::span<const double> x, double u_v, std::span<double> dxdt) const noexcept {
-  const RigTerms k = terms(t_s, x, u_v);
+  conditioned_derivative(t_s, x, u_v, PlantCondition{}, dxdt);
+}
+
+void RigPlant::conditioned_derivative(double t_s, std::span<const double> x, double u_v, const PlantCondition& c,
+                                      std::span<double> dxdt) const noexcept {
+  const RigTerms k = terms(t_s, x, u_v, c);
   double torque = k.load_torque_nm - k.bearing_torque_nm;
   for (std::size_t i = 0; i < 4; ++i) torque += k.lever_m[i] * k.force_n[i];
   dxdt[0] = x[1];
@@ -254,7 +278,7 @@ void RigPlant::derivative(double t_s, std::span<const double> x, double u_v, std
   if (sv.ideal) {
     dxdt[8] = dxdt[9] = 0.0;
   } else {
-    const double wn = 2.0 * std::numbers::pi * sv.natural_frequency_hz;
+    const double wn = 2.0 * std::numbers::pi * sv.natural_frequency_hz * c.spool_bandwidth_factor;
     dxdt[8] = x[9];
     dxdt[9] = wn * wn * (u_v - x[8]) - 2.0 * sv.damping_ratio * wn * x[9];
   }

@@ -28,13 +28,21 @@ void ClosedLoop::rhs(double t_s, std::span<const double> z, std::span<double> dz
   const Measurement y = sensed(t_s, plant_.measure(t_s, xp));
   const Reference r = reference_at(reference_, t_s, reference_order_);
   const double u_v = controller_.limited_command_and_derivative(z.subspan(n, m), y, r, limit_v_, dz.subspan(n, m));
-  plant_.derivative(t_s, xp, received(u_v), dz.first(n));
+  plant_derivative(t_s, xp, received(u_v), dz.first(n));
 }
 
 void ClosedLoop::rhs_held(double t_s, std::span<const double> z, double held_u_v, std::span<double> dz) const noexcept {
   const std::size_t n = plant_.state_size();
   for (double& d : dz.subspan(n, controller_.state_size())) d = 0.0;
-  plant_.derivative(t_s, z.first(n), received(held_u_v), dz.first(n));
+  plant_derivative(t_s, z.first(n), received(held_u_v), dz.first(n));
+}
+
+void ClosedLoop::plant_derivative(double t_s, std::span<const double> x, double u_v, std::span<double> dx) const noexcept {
+  if (faults_ != nullptr && faults_->changes_plant()) {
+    plant_.conditioned_derivative(t_s, x, u_v, faults_->condition(t_s), dx);
+  } else {
+    plant_.derivative(t_s, x, u_v, dx);
+  }
 }
 
 }  // namespace cats

@@ -24,6 +24,13 @@ std::string_view fault_kind_name(FaultKind kind) noexcept {
     case FaultKind::dead_zone: return "dead_zone";
     case FaultKind::gain_loss: return "gain_loss";
     case FaultKind::broken_wire: return "broken_wire";
+    case FaultKind::spool_bandwidth: return "spool_bandwidth";
+    case FaultKind::supply_sag: return "supply_sag";
+    case FaultKind::leakage: return "leakage";
+    case FaultKind::air: return "air";
+    case FaultKind::relief_stuck: return "relief_stuck";
+    case FaultKind::load_step: return "load_step";
+    case FaultKind::impacts: return "impacts";
   }
   return "?";
 }
@@ -35,6 +42,8 @@ std::string_view fault_target_name(FaultTarget target) noexcept {
     case FaultTarget::p1: return "p1";
     case FaultTarget::p2: return "p2";
     case FaultTarget::valve: return "valve";
+    case FaultTarget::plant: return "plant";
+    case FaultTarget::load: return "load";
   }
   return "?";
 }
@@ -46,24 +55,64 @@ std::string_view fault_target_unit(FaultTarget target) noexcept {
     case FaultTarget::p1:
     case FaultTarget::p2: return "pa";
     case FaultTarget::valve: return "v";
+    case FaultTarget::plant: return "pa";
+    case FaultTarget::load: return "nm";
   }
   return "?";
 }
 
-bool is_valve_fault(FaultKind kind) noexcept { return kind >= FaultKind::stuck_spool; }
+bool is_valve_fault(FaultKind kind) noexcept { return kind >= FaultKind::stuck_spool && kind <= FaultKind::broken_wire; }
+
+bool is_sensor_fault(FaultKind kind) noexcept { return kind < FaultKind::stuck_spool; }
+
+FaultTarget fixed_target(FaultKind kind) noexcept {
+  if (kind <= FaultKind::spool_bandwidth) return is_sensor_fault(kind) ? FaultTarget::x : FaultTarget::valve;
+  return kind >= FaultKind::load_step ? FaultTarget::load : FaultTarget::plant;
+}
+
+unsigned plant_condition_bit(FaultKind kind) noexcept {
+  switch (kind) {
+    case FaultKind::spool_bandwidth: return kConditionSpoolBandwidth;
+    case FaultKind::supply_sag: return kConditionSupply;
+    case FaultKind::leakage: return kConditionLeakage;
+    case FaultKind::air: return kConditionAir;
+    case FaultKind::relief_stuck: return kConditionRelief;
+    case FaultKind::load_step:
+    case FaultKind::impacts: return kConditionLoad;
+    default: return 0;
+  }
+}
+
+namespace {
+// What a plant lacks when it cannot take a plant-side fault, and where the physics is.
+std::string_view missing_physics(unsigned bit) noexcept {
+  switch (bit) {
+    case kConditionAir: return "has no entrained-air model (model = \"rig\" with [rig.oil] ideal = false has)";
+    case kConditionRelief:
+      return "has no passive-side relief valve (model = \"rig\" with [rig.circuit] ideal = false has)";
+    case kConditionSpoolBandwidth:
+      return "has no spool dynamics (model = \"rig\" with [rig.servo_valve] ideal = false has)";
+    default: return "does not represent it";
+  }
+}
+}  // namespace
 
 bool needs_samples(FaultKind kind) noexcept {
   return kind == FaultKind::dropout || kind == FaultKind::noise_burst || kind == FaultKind::spikes;
 }
 
-std::string fault_problem(std::span<const Fault> faults, ControlMode mode, std::string_view plant_model) {
+std::string fault_problem(std::span<const Fault> faults, const FaultSetting& setting) {
+  const ControlMode mode = setting.mode;
+  const std::string_view plant_model = setting.plant_model;
   if (faults.size() > kMaxFaults) return fmt::format("expected at most {} faults, got {}", kMaxFaults, faults.size());
   for (std::size_t i = 0; i < faults.size(); ++i) {
     const Fault& f = faults[i];
     const std::string plant = plant_model.empty() ? std::string() : fmt::format(", plant \"{}\"", plant_model);
     const std::string name = fmt::format("fault {} ({} on {}{})", i, fault_kind_name(f.kind), fault_target_name(f.target), plant);
-    if (is_valve_fault(f.kind) != (f.target == FaultTarget::valve)) {
-      return fmt::format("{}: expected target = \"valve\" for a valve fault and x, v, p1 or p2 for a sensor fault", name);
+    if (is_sensor_fault(f.kind) ? f.target > FaultTarget::p2 : f.target != fixed_target(f.kind)) {
+      return fmt::format("{}: expected target = x, v, p1 or p2 for a sensor fault, \"valve\" for a valve fault, \"plant\" for "
+                         "a hydraulic fault and \"load\" for a load fault",
+                         name);
     }
     if (!(f.start_s >= 0.0) || !std::isfinite(f.start_s)) return fmt::format("{}: expected start_s >= 0, got {}", name, f.start_s);
     if (!(f.end_s > f.start_s)) return fmt::format("{}: expected end_s > start_s = {}, got {}", name, f.start_s, f.end_s);
@@ -72,8 +121,21 @@ std::string fault_problem(std::span<const Fault> faults, ControlMode mode, std::
                          "samples (its integrator needs a right-hand side that is smooth between breakpoints)",
                          name);
     }
-    // Both plants have the four sensors and the valve's command input; the hydraulic and load
-    // faults (docs/faults.md) are where a plant may lack the physics.
+    // Both plants have the four sensors and the valve's command input; the plant-side faults
+    // are where a plant may lack the physics.
+    if (const unsigned bit = plant_condition_bit(f.kind); bit != 0 && (setting.plant_conditions & bit) == 0) {
+      return fmt::format("{}: \"{}\" cannot run on {}: it {}", name, fault_kind_name(f.kind),
+                         plant_model.empty() ? std::string("this plant") : fmt::format("the plant \"{}\"", plant_model),
+                         missing_physics(bit));
+    }
+    if (f.kind == FaultKind::impacts) {
+      const double active_s = std::min(f.end_s, setting.duration_s) - f.start_s;
+      if (!std::isfinite(active_s)) return fmt::format("{}: expected an end_s, duration_s or a finite run for impacts", name);
+      if (!(f.rate_hz * std::max(active_s, 0.0) <= kMaxExpectedImpacts)) {
+        return fmt::format("{}: expected rate_hz × active time <= {:g} impacts, got {} Hz × {} s = {:g}", name, kMaxExpectedImpacts,
+                           f.rate_hz, active_s, f.rate_hz * active_s);
+      }
+    }
   }
   return {};
 }
@@ -108,16 +170,83 @@ double fault_uniform(std::uint64_t seed, std::uint64_t fault, std::uint64_t samp
   return static_cast<double>(h >> 11) * 0x1.0p-53;
 }
 
-FaultRuntime::FaultRuntime(std::vector<Fault> faults, std::uint64_t seed, double sample_period_s)
-    : faults_(std::move(faults)), seed_(seed), ts_(sample_period_s), held_(faults_.size(), 0.0), captured_(faults_.size(), 0) {}
+FaultRuntime::FaultRuntime(std::vector<Fault> faults, std::uint64_t seed, double sample_period_s, double duration_s)
+    : faults_(std::move(faults)), seed_(seed), ts_(sample_period_s), held_(faults_.size(), 0.0), captured_(faults_.size(), 0) {
+  impacts_begin_.push_back(0);
+  for (std::size_t i = 0; i < faults_.size(); ++i) {
+    const Fault& f = faults_[i];
+    changes_plant_ = changes_plant_ || plant_condition_bit(f.kind) != 0;
+    if (f.kind == FaultKind::impacts && f.rate_hz > 0.0) {
+      // Poisson arrivals: exponential gaps −ln(1 − U)/λ; |A| uniform on [min, max]; the sign
+      // given, or ±1 with probability ½. Streams 10, 11, 12 of (seed, fault, impact index).
+      const double until = std::min(f.end_s, duration_s);
+      double t = f.start_s;
+      for (std::uint64_t k = 0; impacts_.size() - impacts_begin_.back() < kMaxDrawnImpacts; ++k) {
+        t -= std::log1p(-fault_uniform(seed_, i, k, 10)) / f.rate_hz;
+        if (!(t < until)) break;
+        const double a = f.amplitude_min_nm + (f.amplitude_max_nm - f.amplitude_min_nm) * fault_uniform(seed_, i, k, 11);
+        const int sign = f.sign != 0 ? f.sign : fault_uniform(seed_, i, k, 12) < 0.5 ? -1 : 1;
+        impacts_.push_back({t, sign * a});
+      }
+    }
+    impacts_begin_.push_back(impacts_.size());
+  }
+}
+
+std::span<const FaultRuntime::Impact> FaultRuntime::impacts(std::size_t i) const noexcept {
+  return std::span<const Impact>(impacts_).subspan(impacts_begin_[i], impacts_begin_[i + 1] - impacts_begin_[i]);
+}
 
 std::vector<double> FaultRuntime::breakpoints_s() const {
   std::vector<double> out;
-  for (const Fault& f : faults_) {
+  for (std::size_t i = 0; i < faults_.size(); ++i) {
+    const Fault& f = faults_[i];
     if (f.start_s > 0.0) out.push_back(f.start_s);
     if (std::isfinite(f.end_s)) out.push_back(f.end_s);
+    if (f.kind == FaultKind::supply_sag && f.ramp_s > 0.0 && f.start_s + f.ramp_s < f.end_s) out.push_back(f.start_s + f.ramp_s);
+    for (const Impact& p : impacts(i)) {
+      out.push_back(p.start_s);
+      if (p.start_s + f.width_s < f.end_s) out.push_back(p.start_s + f.width_s);
+    }
   }
   return out;
+}
+
+double FaultRuntime::impact_torque_nm(std::size_t i, double t_s) const noexcept {
+  const std::span<const Impact> pulses = impacts(i);
+  const double w = faults_[i].width_s;
+  // The pulses started by t, latest first, back to the first that has ended before t.
+  auto it = std::upper_bound(pulses.begin(), pulses.end(), t_s, [](double t, const Impact& p) { return t < p.start_s; });
+  double sum = 0.0;
+  while (it != pulses.begin()) {
+    --it;
+    const double dt = t_s - it->start_s;
+    if (dt > w) break;
+    sum += it->amplitude_nm * std::sin(std::numbers::pi * dt / w);
+  }
+  return sum;
+}
+
+PlantCondition FaultRuntime::condition(double t_s) const noexcept {
+  PlantCondition c;
+  for (std::size_t i = 0; i < faults_.size(); ++i) {
+    if (!(mask_ >> i & 1U)) continue;
+    const Fault& f = faults_[i];
+    switch (f.kind) {
+      case FaultKind::spool_bandwidth: c.spool_bandwidth_factor *= f.value; break;
+      case FaultKind::supply_sag:
+        c.supply_target_pa = f.value;
+        c.supply_weight = f.ramp_s > 0.0 ? std::clamp((t_s - f.start_s) / f.ramp_s, 0.0, 1.0) : 1.0;
+        break;
+      case FaultKind::leakage: c.leakage_factor *= f.value; break;
+      case FaultKind::air: c.air_fraction = f.value; break;
+      case FaultKind::relief_stuck: c.relief = f.relief_open ? ReliefState::stuck_open : ReliefState::stuck_closed; break;
+      case FaultKind::load_step: c.extra_load_torque_nm += f.value; break;
+      case FaultKind::impacts: c.extra_load_torque_nm += impact_torque_nm(i, t_s); break;
+      default: break;
+    }
+  }
+  return c;
 }
 
 double FaultRuntime::apply_continuous(std::size_t i, double t_s, double in) const noexcept {
@@ -158,20 +287,24 @@ void FaultRuntime::begin_instant(double t_s, double eps_s, const ClosedLoop& loo
     if (active && apply) running = apply_continuous(i, t_s, running);
   };
   for (std::size_t i = 0; i < faults_.size(); ++i) {
-    if (!is_valve_fault(faults_[i].kind)) update(i, channel(y, faults_[i].target), continuous);
+    if (is_sensor_fault(faults_[i].kind)) update(i, channel(y, faults_[i].target), continuous);
   }
   // The command reaching the valve now, with the sensor faults just settled.
   double u = continuous ? loop.controller_command(t_s, z) : *held_u_v;
   for (std::size_t i = 0; i < faults_.size(); ++i) {
-    if (!is_valve_fault(faults_[i].kind)) continue;
-    update(i, u, true);
+    if (is_valve_fault(faults_[i].kind)) update(i, u, true);
+  }
+  // Plant-side faults: only whether they are active (condition() reads the rest at each t).
+  double unused = 0.0;
+  for (std::size_t i = 0; i < faults_.size(); ++i) {
+    if (plant_condition_bit(faults_[i].kind) != 0) update(i, unused, false);
   }
 }
 
 Measurement FaultRuntime::sensed(double t_s, const Measurement& y) const noexcept {
   Measurement out = y;
   for (std::size_t i = 0; i < faults_.size(); ++i) {
-    if ((mask_ >> i & 1U) && !is_valve_fault(faults_[i].kind)) {
+    if ((mask_ >> i & 1U) && is_sensor_fault(faults_[i].kind)) {
       double& c = channel(out, faults_[i].target);
       c = apply_continuous(i, t_s, c);
     }
@@ -182,7 +315,7 @@ Measurement FaultRuntime::sensed(double t_s, const Measurement& y) const noexcep
 void FaultRuntime::sense_sample(double t_s, Measurement& y, bool x_p_channels, bool v_channel) noexcept {
   for (std::size_t i = 0; i < faults_.size(); ++i) {
     const Fault& f = faults_[i];
-    if (is_valve_fault(f.kind)) continue;
+    if (!is_sensor_fault(f.kind)) continue;
     if (f.target == FaultTarget::v ? !v_channel : !x_p_channels) continue;
     double& c = channel(y, f.target);
     if (!(mask_ >> i & 1U)) {

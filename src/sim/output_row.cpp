@@ -29,7 +29,7 @@ void RowEmitter::emit(double t_s, std::span<const double> z) noexcept {
                          : loop_.received(limit_command(controller.command_and_signals(xc, loop_.sensed(t_s, y), r, signals),
                                                         loop_.command_limit_v()));
   const double base[kBaseColumns] = {t_s,     r.x_m, y.x_m, y.v_mps, y.p1_pa, y.p2_pa,
-                                     u_v,     plant.load_torque_nm(t_s), y.x_m - r.x_m};
+                                     u_v,     loop_.load_torque_nm(t_s), y.x_m - r.x_m};
   std::copy(std::begin(base), std::end(base), row_.begin());
   std::copy(xc.begin(), xc.end(), row_.begin() + kBaseColumns);
   if (faults != nullptr) row_.back() = static_cast<double>(faults->active_mask());

@@ -169,13 +169,16 @@ SimulationResult simulate(const Plant& plant, const Controller& controller, cons
   validate(settings);
   // A controller built without its loop (a library user's Pid(p) with τ = 0, run continuous).
   throw_if_invalid(controller.name(), controller.validate(validation_context(settings)));
-  if (const std::string why = fault_problem(settings.faults, settings.mode, ""); !why.empty()) throw std::invalid_argument(why);
+  if (const std::string why = fault_problem(settings.faults, {settings.mode, "", plant.supported_conditions(), settings.duration_s});
+      !why.empty()) {
+    throw std::invalid_argument(why);
+  }
   const auto wall_start = std::chrono::steady_clock::now();
   const bool sampled = settings.mode == ControlMode::sampled;
   ClosedLoop loop(plant, controller, reference_m, settings.command_limit_v);
   std::optional<FaultRuntime> faults;  // none: the loop is exactly the fault-free one
   if (!settings.faults.empty()) {
-    faults.emplace(settings.faults, settings.sampling.seed, sampled ? settings.sample_period_s : 0.0);
+    faults.emplace(settings.faults, settings.sampling.seed, sampled ? settings.sample_period_s : 0.0, settings.duration_s);
     loop.attach_faults(&*faults);
   }
   FaultRuntime* const fault_state = faults ? &*faults : nullptr;

@@ -51,6 +51,13 @@ struct ReducedInitialState {
 
 // eq. (8): R(x3, u), the signed-root extension above divided by nothing: Q = kq·kv·R·u.
 [[nodiscard]] double valve_root_sqrt_pa(const ReducedParams& p, double u_v, double p1_pa) noexcept;
+// The same with the supply pressure supply_pa in place of p's Ps (a supply sag, PlantCondition).
+[[nodiscard]] double valve_root_sqrt_pa(const ReducedParams& p, double u_v, double p1_pa, double supply_pa) noexcept;
+[[nodiscard]] double valve_flow_m3_per_s(const ReducedParams& p, double u_v, double p1_pa, double supply_pa) noexcept;
+// The supply pressure under condition c: Ps + w·(target − Ps), exactly Ps when w = 0.
+[[nodiscard]] inline double conditioned_supply_pa(double nominal_pa, const PlantCondition& c) noexcept {
+  return c.supply_weight != 0.0 ? nominal_pa + c.supply_weight * (c.supply_target_pa - nominal_pa) : nominal_pa;
+}
 
 class ReducedPlant final : public Plant {
  public:
@@ -67,6 +74,12 @@ class ReducedPlant final : public Plant {
   void state_scale(std::span<double> scale) const noexcept override;
   void derivative(double t_s, std::span<const double> x, double u_v,
                   std::span<double> dxdt) const noexcept override;
+  // Supply sag, leakage factor and extra load torque (no air, relief valve or spool dynamics here).
+  void conditioned_derivative(double t_s, std::span<const double> x, double u_v, const PlantCondition& c,
+                              std::span<double> dxdt) const noexcept override;
+  [[nodiscard]] unsigned supported_conditions() const noexcept override {
+    return kConditionSupply | kConditionLeakage | kConditionLoad;
+  }
   [[nodiscard]] Measurement measure(double t_s, std::span<const double> x) const noexcept override;
   [[nodiscard]] double load_torque_nm(double t_s) const noexcept override;
   [[nodiscard]] bool diverged(std::span<const double> x, std::string_view& why) const noexcept override;

@@ -180,7 +180,7 @@ struct RigTerms {
   // apart from the node balances: Σ inflow_m3_per_s must equal it (internal flows cancel).
   double boundary_inflow_m3_per_s = 0.0;
   double relief_flow_m3_per_s = 0.0;
-  double load_torque_nm = 0.0;           // applied by the load cylinders to the box, + counterclockwise
+  double load_torque_nm = 0.0;           // applied by the load cylinders (and a load fault) to the box, + counterclockwise
   double bearing_torque_nm = 0.0;
   double directional_position = 0.0;     // 0: left way (I+IV active), 1: right way
 };
@@ -201,20 +201,32 @@ class RigPlant final : public Plant {
   void state_scale(std::span<double> scale) const noexcept override;
   void derivative(double t_s, std::span<const double> x, double u_v,
                   std::span<double> dxdt) const noexcept override;
+  // Every condition of PlantCondition where the physics is in use: supply sag (servo valve and
+  // the orifice to the passive line), internal leakage, extra load torque; entrained air unless
+  // [rig.oil] is ideal, the passive side's relief valve unless [rig.circuit] is, spool bandwidth
+  // unless [rig.servo_valve] is.
+  void conditioned_derivative(double t_s, std::span<const double> x, double u_v, const PlantCondition& c,
+                              std::span<double> dxdt) const noexcept override;
+  [[nodiscard]] unsigned supported_conditions() const noexcept override;
   [[nodiscard]] Measurement measure(double t_s, std::span<const double> x) const noexcept override;
   // Nominal (φ = 0) load torque L_load·F(t), signed by the sense of rotation.
   [[nodiscard]] double load_torque_nm(double t_s) const noexcept override;
+  // With a load fault's torque, signed like the design load's by the sense of rotation.
+  [[nodiscard]] double conditioned_load_torque_nm(double t_s, const PlantCondition& c) const noexcept override;
   [[nodiscard]] bool diverged(std::span<const double> x, std::string_view& why) const noexcept override;
 
-  [[nodiscard]] RigTerms terms(double t_s, std::span<const double> x, double u_v) const noexcept;
+  [[nodiscard]] RigTerms terms(double t_s, std::span<const double> x, double u_v,
+                               const PlantCondition& c = PlantCondition{}) const noexcept;
 
   // Pin-to-pin length ℓ(φ) and lever dℓ/dφ of a strut.
   [[nodiscard]] static double strut_length_m(const Strut& s, double phi_rad) noexcept;
   [[nodiscard]] static double strut_lever_m(const Strut& s, double phi_rad) noexcept;
   // Cylinder i's displacement from mid-stroke at φ (ideal or real geometry).
   [[nodiscard]] double cylinder_displacement_m(std::size_t i, double phi_rad) const noexcept;
-  // β(p) of the oil model in use (gauge pressure).
+  // β(p) of the oil model in use (gauge pressure); the second with air fraction air (at 1 atm)
+  // in place of [rig.oil] air_fraction.
   [[nodiscard]] double bulk_modulus_pa(double p_pa) const noexcept;
+  [[nodiscard]] double bulk_modulus_pa(double p_pa, double air_fraction) const noexcept;
   // True when pair I+IV is the active one at t (the directional valve's command).
   [[nodiscard]] bool pair_a_active(double t_s) const noexcept;
   // The reversal and the end of the directional valve's transition.

@@ -58,6 +58,16 @@ class ClosedLoop {
     return faults_ != nullptr ? faults_->sensed(t_s, y) : y;
   }
   [[nodiscard]] double received(double u_v) const noexcept { return faults_ != nullptr ? faults_->received(u_v) : u_v; }
+  // What plant-side faults change at t (nominal without), and the load torque the plant then has.
+  [[nodiscard]] PlantCondition plant_condition(double t_s) const noexcept {
+    return faults_ != nullptr && faults_->changes_plant() ? faults_->condition(t_s) : PlantCondition{};
+  }
+  [[nodiscard]] double load_torque_nm(double t_s) const noexcept {
+    return faults_ != nullptr && faults_->changes_plant() ? plant_.conditioned_load_torque_nm(t_s, faults_->condition(t_s))
+                                                          : plant_.load_torque_nm(t_s);
+  }
+  // The plant's dx/dt under the plant-side faults active at t (the plain derivative without).
+  void plant_derivative(double t_s, std::span<const double> x, double u_v, std::span<double> dx) const noexcept;
 
   // Continuous control: dz/dt.
   void rhs(double t_s, std::span<const double> z, std::span<double> dz) const noexcept;
