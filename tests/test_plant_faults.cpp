@@ -372,7 +372,6 @@ TEST(Impacts, SameSeedSameTrainAndTheCountAmplitudesAndSignsFollowTheirDistribut
 TEST(Impacts, EachPulseIsAHalfSineWithItsPeakAndAreaAndItsEndsAreBreakpoints) {
   Instants inst;
   const double w = 0.02;
-  const FaultRuntime probe({impacts(0.0, 50.0, 1.0, w, 2e5, 4e5, 0)}, 9, 0.0);
   FaultRuntime rt({impacts(0.0, 50.0, 1.0, w, 2e5, 4e5, 0)}, 9, 0.0);
   inst.at(rt, 0.0);
   const auto pulses = rt.impacts(0);
@@ -410,7 +409,6 @@ TEST(Impacts, EachPulseIsAHalfSineWithItsPeakAndAreaAndItsEndsAreBreakpoints) {
   const FaultRuntime open({impacts(0.0, std::numeric_limits<double>::infinity(), 2.0, w, 1.0, 1.0, 1)}, 9, 0.0, 30.0);
   ASSERT_FALSE(open.impacts(0).empty());
   EXPECT_LT(open.impacts(0).back().start_s, 30.0);
-  (void)probe;
 }
 
 TEST(PlantFaultInput, AFaultThePlantCannotRepresentIsAnInputErrorNamingFaultAndPlant) {
