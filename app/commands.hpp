@@ -28,6 +28,7 @@ void register_compare(CLI::App& app);
 void register_linearize(CLI::App& app);
 void register_sweep(CLI::App& app);
 void register_list(CLI::App& app);
+void register_fit(CLI::App& app);
 
 // The exit status the process returns; a command sets it.
 int& exit_status();

@@ -8,7 +8,12 @@
 #include <sys/stat.h>
 #include <unistd.h>
 
+#include <algorithm>
+#include <cmath>
+#include <limits>
+
 #include <fmt/format.h>
+#include <fmt/ranges.h>
 
 #include "cats/scenario/scenario.hpp"
 
@@ -267,6 +272,101 @@ std::string toml_text_problem(std::string_view text, const std::string& file) {
     }
   }
   return {};
+}
+
+CsvColumns read_csv_columns(const std::filesystem::path& file, const std::vector<std::string>& required,
+                            const std::vector<std::string>& optional) {
+  const std::string name = file.string();
+  std::string text = read_input_file(file, "CSV", kMaxCsvBytes);
+  if (text.rfind("\xEF\xBB\xBF", 0) == 0) text.erase(0, 3);  // a UTF-8 byte order mark (spreadsheets write one)
+  // Cells are trimmed and may be quoted ("t_s"); cats reads commas only.
+  auto split = [](std::string_view line) {
+    std::vector<std::string> cells;
+    std::size_t start = 0;
+    while (true) {
+      const std::size_t comma = line.find(',', start);
+      std::string_view cell = line.substr(start, comma == std::string_view::npos ? std::string_view::npos : comma - start);
+      const auto b = cell.find_first_not_of(" \t\r");
+      const auto e = cell.find_last_not_of(" \t\r");
+      cell = b == std::string_view::npos ? std::string_view() : cell.substr(b, e - b + 1);
+      if (cell.size() >= 2 && cell.front() == '"' && cell.back() == '"') cell = cell.substr(1, cell.size() - 2);
+      cells.emplace_back(cell);
+      if (comma == std::string_view::npos) break;
+      start = comma + 1;
+    }
+    return cells;
+  };
+  auto delimiter_hint = [](std::string_view line) -> std::string {
+    if (line.find(',') != std::string_view::npos) return "";
+    if (line.find(';') != std::string_view::npos) return " (the line has ';' but no ',': cats reads comma-separated values)";
+    if (line.find('\t') != std::string_view::npos) return " (the line has tabs but no ',': cats reads comma-separated values)";
+    return "";
+  };
+  std::string_view rest = text;
+  std::size_t line_no = 0;
+  auto next_line = [&](std::string_view& line) {
+    if (rest.empty()) return false;
+    const std::size_t nl = rest.find('\n');
+    line = rest.substr(0, nl);
+    rest.remove_prefix(nl == std::string_view::npos ? rest.size() : nl + 1);
+    ++line_no;
+    return true;
+  };
+  std::string_view line;
+  if (!next_line(line)) throw ScenarioError(fmt::format("{}:1: empty CSV file (expected a header row)", name));
+  CsvColumns out;
+  out.header = split(line);
+  std::vector<std::size_t> index;
+  auto find = [&](const std::string& col) {
+    const auto it = std::find(out.header.begin(), out.header.end(), col);
+    return it == out.header.end() ? std::string::npos : static_cast<std::size_t>(it - out.header.begin());
+  };
+  for (const std::string& col : required) {
+    const std::size_t c = find(col);
+    if (c == std::string::npos) {
+      throw ScenarioError(fmt::format("{}:1: no column '{}' in header (columns: {}){}", name, col,
+                                      fmt::join(out.header, ", "), delimiter_hint(line)));
+    }
+    out.names.push_back(col);
+    index.push_back(c);
+  }
+  for (const std::string& col : optional) {
+    if (const std::size_t c = find(col); c != std::string::npos) {
+      out.names.push_back(col);
+      index.push_back(c);
+    }
+  }
+  out.columns.resize(out.names.size());
+  while (next_line(line)) {
+    if (line.find_first_not_of(" \t\r") == std::string_view::npos) continue;
+    if (line.rfind("# incomplete:", 0) == 0) {  // cats/io/results.hpp: a run that did not finish
+      throw ScenarioError(fmt::format("{}:{}: the file is marked incomplete ({}); expected a complete table", name,
+                                      line_no, line.substr(2)));
+    }
+    const std::vector<std::string> cells = split(line);
+    for (std::size_t i = 0; i < index.size(); ++i) {
+      const std::size_t c = index[i];
+      const std::string& col = out.names[i];
+      if (c >= cells.size()) {
+        throw ScenarioError(fmt::format("{}:{}: missing column '{}'{}", name, line_no, col, delimiter_hint(line)));
+      }
+      std::size_t used = 0;
+      double x = std::numeric_limits<double>::quiet_NaN();
+      try {
+        x = std::stod(cells[c], &used);
+      } catch (const std::exception&) {
+        used = 0;
+      }
+      if (used != cells[c].size() || cells[c].empty() || !std::isfinite(x)) {
+        throw ScenarioError(fmt::format("{}:{}: column '{}': expected a finite number, got '{}'{}", name, line_no, col,
+                                        cells[c], delimiter_hint(line)));
+      }
+      out.columns[i].push_back(x);
+    }
+    out.lines.push_back(line_no);
+  }
+  if (out.lines.empty()) throw ScenarioError(fmt::format("{}: no data rows after the header", name));
+  return out;
 }
 
 }  // namespace cats::detail

@@ -4,6 +4,7 @@
 #include <filesystem>
 #include <string>
 #include <string_view>
+#include <vector>
 
 namespace cats::detail {
 
@@ -18,6 +19,20 @@ inline constexpr std::uintmax_t kMaxCsvBytes = std::uintmax_t{64} << 20;
 // ScenarioError: "<file>: <what> file <what is wrong>".
 [[nodiscard]] std::string read_input_file(const std::filesystem::path& file, std::string_view what,
                                           std::uintmax_t max_bytes);
+
+// Numeric columns of a comma-separated file (at most kMaxCsvBytes): a header row naming the
+// columns, then one row of numbers each. Cells are trimmed and may be quoted ("t_s"); a UTF-8 byte
+// order mark and blank lines are skipped; a file cats marked incomplete (results.hpp) is refused.
+struct CsvColumns {
+  std::vector<std::string> header;
+  std::vector<std::string> names;             // required, then the optional ones present
+  std::vector<std::vector<double>> columns;   // in the order of names, one value per data row
+  std::vector<std::size_t> lines;             // the file line of each data row (from 1)
+};
+// Every name in required must be in the header; each in optional is read when it is. Every cell
+// read must be a finite number. Throws ScenarioError "<file>:<line>: column '<name>': expected …".
+[[nodiscard]] CsvColumns read_csv_columns(const std::filesystem::path& file, const std::vector<std::string>& required,
+                                          const std::vector<std::string>& optional);
 
 [[nodiscard]] bool valid_utf8(std::string_view text);
 

@@ -138,7 +138,8 @@ Scenario read_scenario(const toml::table& root, const std::filesystem::path& fil
 
 }  // namespace
 
-Scenario load_scenario(const std::filesystem::path& file, const std::vector<std::string>& overrides) {
+namespace {
+toml::table parse_with_overrides(const std::filesystem::path& file, const std::vector<std::string>& overrides) {
   const std::string fname = file.string();
   const std::string text = detail::read_input_file(file, "scenario", detail::kMaxScenarioBytes);
   detail::check_toml_text(text, fname);
@@ -149,7 +150,22 @@ Scenario load_scenario(const std::filesystem::path& file, const std::vector<std:
     throw ScenarioError(fmt::format("{}:{}: TOML syntax error: {}", fname, e.source().begin.line, e.description()));
   }
   for (const std::string& o : overrides) apply_override(root, o);
-  return read_scenario(root, file);
+  return root;
+}
+}  // namespace
+
+Scenario load_scenario(const std::filesystem::path& file, const std::vector<std::string>& overrides) {
+  return read_scenario(parse_with_overrides(file, overrides), file);
+}
+
+std::vector<NumericKeyValue> scenario_numbers(const std::filesystem::path& file, const std::vector<std::string>& overrides) {
+  std::vector<NumericKeyValue> values;
+  detail::value_sink = &values;
+  struct Reset {
+    ~Reset() { detail::value_sink = nullptr; }
+  } reset;
+  (void)read_scenario(parse_with_overrides(file, overrides), file);
+  return values;
 }
 
 const std::vector<std::string>& reserved_section_names() {

@@ -25,6 +25,8 @@ using cats::Range;
 
 // `cats list`: while set, every Section records the keys its getters are asked for.
 inline thread_local std::vector<KeyDescription>* key_sink = nullptr;
+// scenario_numbers(): while set, every number() records the value it returns.
+inline thread_local std::vector<NumericKeyValue>* value_sink = nullptr;
 
 // The number a node holds. An integer is converted even where it has no exact double (above
 // 2^53), so that an out-of-range integer is reported as itself rather than as "nan".
@@ -90,10 +92,13 @@ class Section final : public SectionReader {
   double number(std::string_view key, double def, Range range, KeyDoc doc = {}) override {
     record(key, fmt::format("{}", def), range.text(), doc, range);
     const toml::node* n = take(key);
-    if (!n) return def;
-    if (!n->is_number()) expected(key, fmt::format("a number ({})", range.text()));
-    const double v = node_number(*n);
-    if (!range.contains(v)) fail(key, fmt::format("expected {}, got {}", range.text(), number_text(*n)));
+    double v = def;
+    if (n) {
+      if (!n->is_number()) expected(key, fmt::format("a number ({})", range.text()));
+      v = node_number(*n);
+      if (!range.contains(v)) fail(key, fmt::format("expected {}, got {}", range.text(), number_text(*n)));
+    }
+    if (value_sink) value_sink->push_back({name_, std::string(key), v, range});
     return v;
   }
 

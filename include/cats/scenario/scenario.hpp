@@ -79,6 +79,19 @@ struct Scenario {
 [[nodiscard]] Scenario load_scenario(const std::filesystem::path& file,
                                      const std::vector<std::string>& overrides = {});
 
+// A real-valued key of a scenario with the value the scenario gives it (its file, --set, or the
+// default, derived defaults included) and its range.
+struct NumericKeyValue {
+  std::string section;  // "plant", "rig.valve", "pid"
+  std::string key;
+  double value = 0.0;
+  Range range;
+};
+// Every real-valued key with a default (optional keys left unset are not listed) as `file` with
+// `overrides` reads it, in reading order. Throws ScenarioError as load_scenario does.
+[[nodiscard]] std::vector<NumericKeyValue> scenario_numbers(const std::filesystem::path& file,
+                                                            const std::vector<std::string>& overrides = {});
+
 // Reads a time series from CSV: a header row naming the columns, then numbers. Throws
 // ScenarioError naming file, line and column.
 [[nodiscard]] Signal load_csv_signal(const std::filesystem::path& file, const std::string& time_column,

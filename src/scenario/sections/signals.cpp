@@ -80,94 +80,19 @@ void parse_reference_section(Section& ref, Scenario& sc) {
 Signal load_csv_signal(const std::filesystem::path& file, const std::string& time_column,
                        const std::string& value_column) {
   const std::string name = file.string();
-  std::string text = detail::read_input_file(file, "CSV", detail::kMaxCsvBytes);
-  if (text.rfind("\xEF\xBB\xBF", 0) == 0) text.erase(0, 3);  // a UTF-8 byte order mark (spreadsheets write one)
-  // Cells are trimmed and may be quoted ("t_s"); cats reads commas only.
-  auto split = [](std::string_view line) {
-    std::vector<std::string> cells;
-    std::size_t start = 0;
-    while (true) {
-      const std::size_t comma = line.find(',', start);
-      std::string_view cell = line.substr(start, comma == std::string_view::npos ? std::string_view::npos : comma - start);
-      const auto b = cell.find_first_not_of(" \t\r");
-      const auto e = cell.find_last_not_of(" \t\r");
-      cell = b == std::string_view::npos ? std::string_view() : cell.substr(b, e - b + 1);
-      if (cell.size() >= 2 && cell.front() == '"' && cell.back() == '"') cell = cell.substr(1, cell.size() - 2);
-      cells.emplace_back(cell);
-      if (comma == std::string_view::npos) break;
-      start = comma + 1;
+  detail::CsvColumns csv = detail::read_csv_columns(file, {time_column, value_column}, {});
+  std::vector<double>& t = csv.columns[0];
+  for (std::size_t i = 0; i < t.size(); ++i) {
+    if (!(t[i] >= 0.0 && t[i] <= 1e9)) {  // as for time_s of a table
+      throw ScenarioError(fmt::format("{}:{}: column '{}': expected a time >= 0 and <= 1e+09 s, got {}", name,
+                                      csv.lines[i], time_column, t[i]));
     }
-    return cells;
-  };
-  auto delimiter_hint = [](std::string_view line) -> std::string {
-    if (line.find(',') != std::string_view::npos) return "";
-    if (line.find(';') != std::string_view::npos) return " (the line has ';' but no ',': cats reads comma-separated values)";
-    if (line.find('\t') != std::string_view::npos) return " (the line has tabs but no ',': cats reads comma-separated values)";
-    return "";
-  };
-  std::string_view rest = text;
-  std::size_t line_no = 0;
-  auto next_line = [&](std::string_view& line) {
-    if (rest.empty()) return false;
-    const std::size_t nl = rest.find('\n');
-    line = rest.substr(0, nl);
-    rest.remove_prefix(nl == std::string_view::npos ? rest.size() : nl + 1);
-    ++line_no;
-    return true;
-  };
-  std::string_view line;
-  if (!next_line(line)) throw ScenarioError(fmt::format("{}:1: empty CSV file (expected a header row)", name));
-  const std::vector<std::string> header = split(line);
-  auto find = [&](const std::string& col) {
-    const auto it = std::find(header.begin(), header.end(), col);
-    if (it == header.end()) {
-      throw ScenarioError(fmt::format("{}:1: no column '{}' in header (columns: {}){}", name, col, fmt::join(header, ", "),
-                                      delimiter_hint(line)));
-    }
-    return static_cast<std::size_t>(it - header.begin());
-  };
-  const std::size_t tc = find(time_column);
-  const std::size_t vc = find(value_column);
-  std::vector<double> t, v;
-  while (next_line(line)) {
-    if (line.find_first_not_of(" \t\r") == std::string_view::npos) continue;
-    if (line.rfind("# incomplete:", 0) == 0) {  // cats/io/results.hpp: a run that did not finish
-      throw ScenarioError(fmt::format("{}:{}: the file is marked incomplete ({}); expected a complete table", name,
-                                      line_no, line.substr(2)));
-    }
-    const std::vector<std::string> cells = split(line);
-    auto cell = [&](std::size_t c, const std::string& col) {
-      if (c >= cells.size()) {
-        throw ScenarioError(fmt::format("{}:{}: missing column '{}'{}", name, line_no, col, delimiter_hint(line)));
-      }
-      std::size_t used = 0;
-      double x = std::numeric_limits<double>::quiet_NaN();
-      try {
-        x = std::stod(cells[c], &used);
-      } catch (const std::exception&) {
-        used = 0;
-      }
-      if (used != cells[c].size() || cells[c].empty() || !std::isfinite(x)) {
-        throw ScenarioError(fmt::format("{}:{}: column '{}': expected a finite number, got '{}'{}", name, line_no, col,
-                                        cells[c], delimiter_hint(line)));
-      }
-      return x;
-    };
-    const double ti = cell(tc, time_column);
-    const double vi = cell(vc, value_column);
-    if (!(ti >= 0.0 && ti <= 1e9)) {  // as for time_s of a table
-      throw ScenarioError(fmt::format("{}:{}: column '{}': expected a time >= 0 and <= 1e+09 s, got {}", name, line_no,
-                                      time_column, ti));
-    }
-    if (!t.empty() && !(ti > t.back())) {
+    if (i > 0 && !(t[i] > t[i - 1])) {
       throw ScenarioError(fmt::format("{}:{}: column '{}': expected strictly increasing times, got {} after {}", name,
-                                      line_no, time_column, ti, t.back()));
+                                      csv.lines[i], time_column, t[i], t[i - 1]));
     }
-    t.push_back(ti);
-    v.push_back(vi);
   }
-  if (t.empty()) throw ScenarioError(fmt::format("{}: no data rows after the header", name));
-  return Signal(Signal::Table{std::move(t), std::move(v)});
+  return Signal(Signal::Table{std::move(t), std::move(csv.columns[1])});
 }
 
 }  // namespace cats
