@@ -88,6 +88,7 @@ TEST_F(Fit, NoiseFreeLogGivesTheTrueParametersToOneInAMillion) {
   const auto log = make_log(kTruth);
   FitSettings s;
   s.outputs = {"x_m", "p1_pa"};
+  s.load_from_log = false;  // the scenario's eq. (28) load, exact between rows (linear between logged rows is not)
   const FitProblem problem(scenario_, {}, read_fit_log(log),
                            {parse_fit_parameter("plant.bulk_modulus_pa=5e8:2e9"),
                             parse_fit_parameter("plant.valve_gain_m3_per_s_v_sqrt_pa=5e-8:3e-7"),
@@ -158,7 +159,7 @@ TEST_F(Fit, ParameterTheLogCannotSeeIsReportedUnidentifiable) {
                        y[1][static_cast<std::size_t>(k)]);
   }
   const auto log = dir_.write("positive.csv", csv);
-  const FitProblem problem(scenario_, {"plant.inertia_kg_m2=3e6"}, read_fit_log(log),
+  const FitProblem problem(scenario_, {"plant.inertia_kg_m2=3e6", "plant.tank_pressure_pa=2e5"}, read_fit_log(log),
                            {parse_fit_parameter("plant.bulk_modulus_pa=5e8:2e9"),
                             parse_fit_parameter("plant.valve_gain_m3_per_s_v_sqrt_pa=5e-8:3e-7"),
                             parse_fit_parameter("plant.tank_pressure_pa=0:1e6")},
@@ -171,7 +172,7 @@ TEST_F(Fit, ParameterTheLogCannotSeeIsReportedUnidentifiable) {
   const FitEstimate& pt = r.parameters[2];
   EXPECT_FALSE(pt.identifiable);
   EXPECT_TRUE(std::isinf(pt.sigma));
-  EXPECT_DOUBLE_EQ(pt.estimate, 0.0);  // never moved: no direction of the data points at it
+  EXPECT_NEAR(pt.estimate, 2e5, 1e-6);  // never moved from its start: no direction of the data points at it
   EXPECT_TRUE(std::isnan(r.correlation[0][2]));
   EXPECT_NEAR(r.correlation[0][0], 1.0, 1e-12);
   ASSERT_EQ(r.singular_values.size(), 3u);
