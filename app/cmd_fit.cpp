@@ -102,7 +102,10 @@ std::string fit_table(const Options& o, const FitResult& r, bool markdown) {
                    number(r.cost), r.residuals, number(r.residual_sigma));
   std::vector<std::string> scales;
   for (std::size_t c = 0; c < r.outputs.size(); ++c) scales.push_back(fmt::format("{} / {}", r.outputs[c], number(r.scales[c])));
-  s += fmt::format("outputs (scale): {}\n\n", fmt::join(scales, ", "));
+  s += fmt::format("outputs (scale): {}\n", fmt::join(scales, ", "));
+  std::vector<std::string> sv;
+  for (double v : r.singular_values) sv.push_back(number(v));
+  s += fmt::format("singular values of J·diag(|p|): {}\n\n", fmt::join(sv, ", "));
   if (markdown) {
     s += "| parameter | initial | estimate | σ | relative σ | identifiable |\n|---|---|---|---|---|---|\n";
   } else {
@@ -110,7 +113,10 @@ std::string fit_table(const Options& o, const FitResult& r, bool markdown) {
                      "identifiable");
   }
   for (const FitEstimate& e : r.parameters) {
-    const std::string id = e.identifiable ? "yes" : e.at_bound ? "no (at a bound)" : "no";
+    const std::string id = e.identifiable               ? "yes"
+                           : e.at_bound                 ? "no (at a bound)"
+                           : !e.inseparable_from.empty() ? "no (inseparable from " + e.inseparable_from + ")"
+                                                        : "no";
     if (markdown) {
       s += fmt::format("| {} | {} | {} | {} | {} | {} |\n", e.key, number(e.initial), number(e.estimate), number(e.sigma),
                        number(e.relative_sigma()), id);
@@ -120,7 +126,7 @@ std::string fit_table(const Options& o, const FitResult& r, bool markdown) {
     }
   }
   const std::vector<std::string> pairs = correlated_pairs(r);
-  if (!pairs.empty()) s += fmt::format("\nthe data cannot separate: {}\n", fmt::join(pairs, "; "));
+  if (!pairs.empty()) s += fmt::format("\ncorrelated by |ρ| >= 0.95 (the data hardly separates them): {}\n", fmt::join(pairs, "; "));
   return s;
 }
 

@@ -570,6 +570,14 @@ FitResult FitProblem::solve() const {
       }
     }
   }
+  for (std::size_t i = 0; i < n; ++i) {
+    for (std::size_t j = 0; j < n; ++j) {
+      if (i != j && std::abs(out.correlation[i][j]) >= kInseparableCorrelation) {
+        out.parameters[i].identifiable = false;
+        if (out.parameters[i].inseparable_from.empty()) out.parameters[i].inseparable_from = out.parameters[j].key;
+      }
+    }
+  }
   ++out.simulations;
   if (!simulate(p, out.fitted, why)) out.fitted.clear();
   return out;

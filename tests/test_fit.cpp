@@ -141,6 +141,27 @@ TEST_F(Fit, NoisyLogGivesTheTrueParametersWithinTheReportedUncertainty) {
   }
 }
 
+TEST_F(Fit, BulkModulusAndVolumeAreInseparableInANoisyLog) {
+  // eq. (2): h(x1) = (V0 + A·x1)/βe with A·x1 ≪ V0, so the data sees βe/V0 and hardly either alone.
+  const auto log = make_log(kTruth, 2e-7, 5e3);
+  FitSettings s;
+  s.outputs = {"x_m", "p1_pa"};
+  s.scales = {{"x_m", 2e-7}, {"p1_pa", 5e3}};
+  s.initial_from_log = false;
+  const FitProblem problem(scenario_, {"plant.inertia_kg_m2=3e6", "plant.valve_gain_m3_per_s_v_sqrt_pa=1.2e-7"},
+                           read_fit_log(log),
+                           {parse_fit_parameter("plant.bulk_modulus_pa=5e8:2e9"),
+                            parse_fit_parameter("plant.initial_volume_m3=1e-2:0.2")},
+                           s);
+  const FitResult r = problem.solve();
+  ASSERT_EQ(r.parameters.size(), 2u);
+  EXPECT_GE(std::abs(r.correlation[0][1]), kInseparableCorrelation);
+  for (const FitEstimate& e : r.parameters) EXPECT_FALSE(e.identifiable) << e.key;
+  EXPECT_EQ(r.parameters[0].inseparable_from, "plant.initial_volume_m3");
+  // The ratio the data does see comes back (to 1 %, ours).
+  EXPECT_NEAR(r.parameters[0].estimate / r.parameters[1].estimate / (8e8 / 5.66e-2), 1.0, 1e-2);
+}
+
 TEST_F(Fit, ParameterTheLogCannotSeeIsReportedUnidentifiable) {
   // With the command positive throughout, only the supply edge meters (eq. 4): Pt has no effect
   // at all. A log made by replaying such a command through the true plant.

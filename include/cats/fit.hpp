@@ -7,12 +7,15 @@
 //   S(p) = Σ_k Σ_c [(y_c(t_k; p) − ŷ_c,k) / s_c]²,   k = 1 … N−1, c ∈ outputs
 // is minimised over the parameters p within their bounds by Levenberg–Marquardt (Eigen's
 // MINPACK port, unsupported/Eigen/NonLinearOptimization) on bounded coordinates p = lo +
-// (hi − lo)(1 + sin θ)/2 (MINUIT's transform). At the optimum, with J = ∂r/∂p by central
+// (hi − lo)(1 + sin θ)/2 (MINUIT's transform; a linear scaling clamped at the bounds stuck at them). At the optimum, with J = ∂r/∂p by central
 // differences and the residual variance σ² = S/(m − n):
 //   cov(p) = σ² (JᵀJ)⁻¹ (by the SVD of J·diag(|p|)), correlations cov_ij / (σ_i σ_j).
 // A direction whose singular value is below 1e-8 of the largest (ours) makes the parameters in it
 // unidentifiable (σ infinite); a parameter is reported identifiable when its relative σ is at
-// most kIdentifiableRelativeSigma.
+// most kIdentifiableRelativeSigma and it is not correlated with another by kInseparableCorrelation.
+// LM runs over growing windows of the log (its first 1/16, 1/8, … then all of it), each from the
+// last one's optimum: the open-loop replay of an integrating plant drifts, so that the whole log's
+// S(p) has valleys away from the truth.
 #include <cstddef>
 #include <filesystem>
 #include <string>
@@ -23,8 +26,11 @@
 
 namespace cats {
 
-// Our threshold: a parameter whose 1σ is more than 10 % of its estimate is not identified by the log.
+// Our thresholds: a parameter whose 1σ is more than 10 % of its estimate is not identified by the
+// log; nor is one correlated with another by |ρ| >= 0.9999, where the linearised σ cannot be
+// trusted (docs/fit.md measures βe and V0 at ρ = 0.9999998, the estimates 12σ from the truth).
 inline constexpr double kIdentifiableRelativeSigma = 0.1;
+inline constexpr double kInseparableCorrelation = 0.9999;
 
 // The columns a log may hold (cats' own trajectory.csv names, docs/columns.md).
 inline constexpr std::string_view kFitOutputNames[] = {"x_m", "p1_pa", "v_mps", "p2_pa"};
@@ -68,6 +74,7 @@ struct FitEstimate {
   double sigma = 0.0;     // 1σ; +inf when the data cannot determine it
   bool at_bound = false;  // within 1e-6 of the range of a bound
   bool identifiable = false;
+  std::string inseparable_from;  // the key it is correlated with by |ρ| >= kInseparableCorrelation, if any
   [[nodiscard]] double relative_sigma() const noexcept;
 };
 
