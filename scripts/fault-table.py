@@ -104,11 +104,8 @@ def main():
     listing = subprocess.run([cats, "list"], capture_output=True, text=True).stdout
     has_safety = "[safety]" in listing
     faults = FAULTS + PLANT_FAULTS
-    # The design load: the largest |load torque| of the fault-free paper run (eq. 28).
-    probe = os.path.join(a.out, "probe")
-    subprocess.run([cats, "run", os.path.join(ROOT, "scenarios", "paper-rig.toml"), "--out", probe],
-                   capture_output=True, check=True)
-    design_nm = json.load(open(os.path.join(probe, "metrics.json")))["max_abs_load_torque_nm"]
+    # The design load: the peak of eq. (28), (7 + 3)·1e5 N on the 5 m load lever arm.
+    design_nm = 10e5 * 5.0
 
     jobs = []
     for setting, base in SETTINGS.items():
