@@ -32,6 +32,8 @@ find_package(fmt REQUIRED)
 find_package(nlohmann_json 3 REQUIRED)
 find_package(Threads REQUIRED)
 find_package(SUNDIALS 6 REQUIRED CONFIG)  # Debian libsundials-dev: CVODE for stiff plants (the rig)
+find_package(PkgConfig REQUIRED)
+pkg_check_modules(NLOPT REQUIRED IMPORTED_TARGET nlopt)  # Debian libnlopt-cxx-dev (nlopt.hpp): cats tune
 
 function(cats_warnings target)
   target_compile_options(${target} PRIVATE -Wall -Wextra -Wpedantic -Wshadow -Wconversion
@@ -73,7 +75,7 @@ else()
 endif()
 target_link_libraries(cats
   PUBLIC Eigen3::Eigen Boost::headers
-  PRIVATE ${CATS_FMT} nlohmann_json::nlohmann_json Threads::Threads
+  PRIVATE ${CATS_FMT} nlohmann_json::nlohmann_json Threads::Threads PkgConfig::NLOPT
           SUNDIALS::cvode_${CATS_SUNDIALS_KIND} SUNDIALS::nvecserial_${CATS_SUNDIALS_KIND}
           SUNDIALS::sunlinsoldense_${CATS_SUNDIALS_KIND} SUNDIALS::sunmatrixdense_${CATS_SUNDIALS_KIND})
 if(CATS_SANITIZE OR CATS_SELF_CONTAINED)

@@ -236,7 +236,7 @@ std::vector<Figure> paper_figures(const Scenario& sc, const std::vector<RunOutpu
 
 void cmd_compare(const Options& o) {
   install_stop_handlers();
-  const Scenario sc = load_scenario(o.scenario, o.overrides);
+  const Scenario sc = load_scenario(o.scenario, o.overrides, o.overlay_paths());
   print_warnings(sc);
   const std::vector<std::string> controllers = controller_list(o.controllers);
   for (const std::string& c : controllers) (void)make_controller(sc, c);  // reject unknown names first

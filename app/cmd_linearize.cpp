@@ -22,7 +22,7 @@ void print_state(const std::vector<std::string>& names, const std::vector<double
 }
 
 void cmd_linearize(const Options& o) {
-  const Scenario sc = load_scenario(o.scenario, o.overrides);
+  const Scenario sc = load_scenario(o.scenario, o.overrides, o.overlay_paths());
   print_warnings(sc);
   const std::string name = o.controller.empty() ? sc.controller : o.controller;
   const ScenarioLinearization result = linearize_scenario(sc, name, o.at_s, o.sampled);

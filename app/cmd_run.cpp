@@ -20,7 +20,7 @@ struct Options : ScenarioOptions {
 
 void cmd_run(const Options& o) {
   install_stop_handlers();
-  const Scenario sc = load_perturbed_scenario(o.scenario, o.overrides, o.perturbations);
+  const Scenario sc = load_perturbed_scenario(o.scenario, o.overrides, o.perturbations, o.overlay_paths());
   print_warnings(sc);
   const std::string controller = o.controller.empty() ? sc.controller : o.controller;
   (void)make_controller(sc, controller);  // reject an unknown name before anything is written

@@ -28,6 +28,7 @@ void register_compare(CLI::App& app);
 void register_linearize(CLI::App& app);
 void register_sweep(CLI::App& app);
 void register_list(CLI::App& app);
+void register_tune(CLI::App& app);
 
 // The exit status the process returns; a command sets it.
 int& exit_status();
@@ -39,7 +40,9 @@ void guarded(const std::function<void()>& f);
 struct ScenarioOptions {
   std::string scenario;
   std::vector<std::string> overrides;
+  std::vector<std::string> overlays;  // --overlay FILE: merged before the --set overrides
   std::string out;
+  [[nodiscard]] std::vector<std::filesystem::path> overlay_paths() const { return {overlays.begin(), overlays.end()}; }
 };
 void add_scenario_options(CLI::App* cmd, ScenarioOptions& o);
 

@@ -37,6 +37,10 @@ void add_scenario_options(CLI::App* cmd, ScenarioOptions& o) {
                   "Override a scenario key before validation, e.g. --set plant.bulk_modulus_pa=8e8 "
                   "or --set control.mode=sampled (repeatable)")
       ->allow_extra_args(false);
+  cmd->add_option("--overlay", o.overlays,
+                  "A TOML file of sections and keys merged into the scenario before --set and validation, e.g. "
+                  "the tuned.toml of cats tune (repeatable, in order; docs/tune.md)")
+      ->allow_extra_args(false);
 }
 
 std::vector<std::string> controller_list(const std::string& text) {

@@ -293,7 +293,8 @@ bool is_controller_key(std::string_view key) {
 }
 
 Scenario load_perturbed_scenario(const std::filesystem::path& file, const std::vector<std::string>& overrides,
-                                 const std::vector<std::string>& perturbations) {
+                                 const std::vector<std::string>& perturbations,
+                                 const std::vector<std::filesystem::path>& overlays) {
   std::vector<std::string> all = overrides, nominal = overrides;
   bool plant_side = false;
   for (const std::string& p : perturbations) {
@@ -304,8 +305,8 @@ Scenario load_perturbed_scenario(const std::filesystem::path& file, const std::v
       plant_side = true;
     }
   }
-  Scenario sc = load_scenario(file, all);
-  if (plant_side) sc.controller_params = load_scenario(file, nominal).controller_params;
+  Scenario sc = load_scenario(file, all, overlays);
+  if (plant_side) sc.controller_params = load_scenario(file, nominal, overlays).controller_params;
   return sc;
 }
 

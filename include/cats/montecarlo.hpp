@@ -101,7 +101,9 @@ void check_draws(const MonteCarloSpec& spec, const std::vector<std::vector<doubl
 // parameters are read without the perturbations of non-controller keys: a perturbed plant key
 // changes the plant only, and a controller whose section defaults to the plant's values (dobapc's
 // [dobapc.model]) keeps the nominal ones. A perturbation of a controller's own key is an override.
+// overlays: as load_scenario's, under both.
 [[nodiscard]] Scenario load_perturbed_scenario(const std::filesystem::path& file, const std::vector<std::string>& overrides,
-                                               const std::vector<std::string>& perturbations);
+                                               const std::vector<std::string>& perturbations,
+                                               const std::vector<std::filesystem::path>& overlays = {});
 
 }  // namespace cats

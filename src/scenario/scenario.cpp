@@ -138,15 +138,42 @@ Scenario read_scenario(const toml::table& root, const std::filesystem::path& fil
 
 }  // namespace
 
-Scenario load_scenario(const std::filesystem::path& file, const std::vector<std::string>& overrides) {
+namespace {
+
+// A TOML file (scenario or overlay) as a table whose nodes know their file and line.
+toml::table parse_toml_file(const std::filesystem::path& file, std::string_view what) {
   const std::string fname = file.string();
-  const std::string text = detail::read_input_file(file, "scenario", detail::kMaxScenarioBytes);
+  const std::string text = detail::read_input_file(file, what, detail::kMaxScenarioBytes);
   detail::check_toml_text(text, fname);
-  toml::table root;
   try {
-    root = toml::parse(text, fname);
+    return toml::parse(text, fname);
   } catch (const toml::parse_error& e) {
     throw ScenarioError(fmt::format("{}:{}: TOML syntax error: {}", fname, e.source().begin.line, e.description()));
+  }
+}
+
+// Merges an overlay into the scenario: a table into a table key by key, anything else (a value,
+// an array such as [[fault]]) replaces the scenario's. The nodes are moved, not copied, so that
+// they keep their source (toml++ copies drop it) and errors name the overlay's file and line.
+void merge_overlay(toml::table& into, toml::table& from) {
+  for (auto&& [key, node] : from) {
+    toml::node* existing = into.get(key.str());
+    if (existing && existing->is_table() && node.is_table()) {
+      merge_overlay(*existing->as_table(), *node.as_table());
+      continue;
+    }
+    node.visit([&, k = std::string(key.str())](auto&& v) { into.insert_or_assign(k, std::move(v)); });
+  }
+}
+
+}  // namespace
+
+Scenario load_scenario(const std::filesystem::path& file, const std::vector<std::string>& overrides,
+                       const std::vector<std::filesystem::path>& overlays) {
+  toml::table root = parse_toml_file(file, "scenario");
+  for (const auto& o : overlays) {
+    toml::table overlay = parse_toml_file(o, "overlay");
+    merge_overlay(root, overlay);
   }
   for (const std::string& o : overrides) apply_override(root, o);
   return read_scenario(root, file);

@@ -53,10 +53,14 @@ inline std::string number_text(const toml::node& n) {
   return fmt::format("{}", node_number(n));
 }
 
-// "file:line" for a node read from the file; "file (--set)" for one an override put there
-// (toml++ does not copy source positions, so those have line 0); "file" without a node.
+// "file:line" for a node read from the file (the overlay's file for a node an overlay gave);
+// "file (--set)" for one an override put there (toml++ does not copy source positions, so those
+// have line 0); "file" without a node.
 inline std::string where(const std::string& file, const toml::node* n) {
-  if (n && n->source().begin.line > 0) return fmt::format("{}:{}", file, n->source().begin.line);
+  if (n && n->source().begin.line > 0) {
+    const auto& path = n->source().path;
+    return fmt::format("{}:{}", path && !path->empty() ? *path : file, n->source().begin.line);
+  }
   if (n) return fmt::format("{} (--set)", file);
   return file;
 }

@@ -73,11 +73,14 @@ struct Scenario {
   }
 };
 
-// Reads and validates a scenario. overrides are "section.key=value" (value in TOML syntax,
-// e.g. "plant.bulk_modulus_pa=8e8" or "control.mode=\"sampled\""), applied before validation.
-// Throws ScenarioError.
+// Reads and validates a scenario. overlays are TOML files merged into it in order (a table key by
+// key, any other value replacing the scenario's; `cats run --overlay tuned.toml`), then overrides
+// "section.key=value" (value in TOML syntax, e.g. "plant.bulk_modulus_pa=8e8" or
+// "control.mode=\"sampled\"") are applied, all before validation. An error in a key an overlay
+// gave names the overlay's file and line. Throws ScenarioError.
 [[nodiscard]] Scenario load_scenario(const std::filesystem::path& file,
-                                     const std::vector<std::string>& overrides = {});
+                                     const std::vector<std::string>& overrides = {},
+                                     const std::vector<std::filesystem::path>& overlays = {});
 
 // Reads a time series from CSV: a header row naming the columns, then numbers. Throws
 // ScenarioError naming file, line and column.
