@@ -237,7 +237,10 @@ void cmd_tune(const Options& o) {
         [&](std::size_t i, std::span<const double> values) {
           return run_case(cases[i], o.controller, gains, values, weights).score;
         },
-        settings, [&](const TuneEvaluation& e) { bar(static_cast<double>(e.index) / static_cast<double>(o.budget)); });
+        settings, [&](const TuneEvaluation& e) {
+          bar.set_note(fmt::format("{} stage, best objective {:.6g}", e.stage, e.best_objective));
+          bar(static_cast<double>(e.index) / static_cast<double>(o.budget));
+        });
   }
   const int stop = stop_requested();
   if (result.history.empty()) {

@@ -46,9 +46,9 @@ class Progress {
       last_line_ = now;
       const double elapsed = std::chrono::duration<double>(now - start_).count();
       const std::string eta = fraction > 0.0 ? fmt::format("{:.1f} s", elapsed * (1.0 - fraction) / fraction) : "?";
-      const std::string line = fmt::format("cats: progress {} {}{:.6g}/{:.6g} {} {:.1f}% elapsed {:.1f} s eta {}\n",
+      const std::string line = fmt::format("cats: progress {} {}{:.6g}/{:.6g} {} {:.1f}% elapsed {:.1f} s eta {}{}\n",
                                            label_, prefix_, fraction * total_, total_, unit_, 100.0 * fraction,
-                                           elapsed, eta);
+                                           elapsed, eta, note_.empty() ? "" : " " + note_);
       std::fputs(line.c_str(), stderr);
       std::fflush(stderr);
       return;
@@ -64,6 +64,8 @@ class Progress {
   }
 
   void set_total(double total) { total_ = total; }
+  // Appended to the lines, e.g. "best 0.0123" (cats tune).
+  void set_note(std::string note) { note_ = std::move(note); }
 
   void finish() {
     if (bar_ && drawn_) std::fprintf(stderr, "\r\033[K");
@@ -75,6 +77,7 @@ class Progress {
   double total_;
   std::string unit_;
   std::string prefix_;
+  std::string note_;
   bool bar_ = false;
   bool lines_ = false;
   bool drawn_ = false;

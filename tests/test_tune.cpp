@@ -1,6 +1,7 @@
 // cats tune: the optimiser finds known optima and keeps its bounds, its result is a function of the
 // problem and the seed only (not of --jobs), bad --gain input is refused, and tuned.toml loads back
 // as an overlay with the exact values.
+#include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
 #include <sys/wait.h>
@@ -268,6 +269,56 @@ TEST(TuneSimulation, TheHistoryDoesNotDependOnJobs) {
   EXPECT_EQ(aggregate(scores, 1.0).objective, one.best_objective);
   EXPECT_GE(one.best[0], 100.0);
   EXPECT_LE(one.best[0], 1e4);
+}
+
+}  // namespace
+}  // namespace cats
+
+namespace cats {
+namespace {
+
+int run_cats(const std::string& args, const test::TempDir& dir) {
+  const std::string cmd = test::shell_quote(CATS_CLI) + " " + args + " >" + test::shell_quote((dir / "out.txt").string()) +
+                          " 2>" + test::shell_quote((dir / "err.txt").string()) + " </dev/null";
+  const int raw = std::system(cmd.c_str());
+  return WIFEXITED(raw) ? WEXITSTATUS(raw) : -1;
+}
+
+TEST(TuneCli, WritesAnOverlayThatRunLoadsAndRefusesBadInputWritingNothing) {
+  if (std::string(CATS_CLI).empty()) GTEST_SKIP() << "the cats command was not built";
+  test::TempDir dir;
+  const std::string scenario = test::shell_quote(test::paper_scenario().string());
+  const auto out = dir / "tune";
+  const std::string common = "tune " + scenario + " --controller pid --set scenario.duration_s=0.4 --no-figures --jobs 2";
+  ASSERT_EQ(run_cats(common + " --gain kp_v_per_m=100:1e4:log --gain kd_v_s_per_m=0:200 --budget 6 --out " +
+                         test::shell_quote(out.string()), dir), 0)
+      << test::read_text(dir / "err.txt");
+  const std::string history = test::read_text(out / "history.csv");
+  EXPECT_EQ(std::count(history.begin(), history.end(), '\n'), 7) << history;  // header + 6 evaluations
+  EXPECT_THAT(test::read_text(out / "before_after.md"), HasSubstr("| paper.toml |"));
+  EXPECT_THAT(test::read_text(out / "before_after.csv"), HasSubstr("\"paper.toml\",after,"));
+  const auto tuned = out / "tuned.toml";
+  EXPECT_THAT(test::read_text(tuned), HasSubstr("[pid]\nkp_v_per_m = "));
+  const Scenario sc = load_scenario(test::paper_scenario(), {}, {tuned});
+  EXPECT_GE(sc.params<PidParams>("pid").kp_v_per_m, 100.0);
+  EXPECT_LE(sc.params<PidParams>("pid").kd_v_s_per_m, 200.0);
+  EXPECT_EQ(run_cats("run " + scenario + " --controller pid --set scenario.duration_s=0.4 --overlay " +
+                         test::shell_quote(tuned.string()) + " --out " + test::shell_quote((dir / "run").string()), dir),
+            0)
+      << test::read_text(dir / "err.txt");
+
+  // Input errors: exit 2, and nothing written.
+  const auto none = dir / "none";
+  for (const std::string gain : {"kq_v_per_m=1:2", "kp_v_per_m=2:1", "kp_v_per_m=-1:2", "kp_v_per_m=0:1:log",
+                                 "discretisation=1:2", "dobapc.alpha=1:2"}) {
+    EXPECT_EQ(run_cats(common + " --gain " + gain + " --budget 4 --out " + test::shell_quote(none.string()), dir), 2)
+        << gain;
+    EXPECT_THAT(test::read_text(dir / "err.txt"), HasSubstr("--gain " + gain)) << gain;
+    EXPECT_FALSE(std::filesystem::exists(none)) << gain;
+  }
+  EXPECT_EQ(run_cats(common + " --gain kp_v_per_m=1:2 --set control.no_such_key=1,2 --out " +
+                         test::shell_quote(none.string()), dir), 2);
+  EXPECT_FALSE(std::filesystem::exists(none));
 }
 
 }  // namespace
