@@ -43,16 +43,6 @@ struct Options {
 };
 
 
-std::optional<double> as_number(const std::string& v) {
-  try {
-    std::size_t used = 0;
-    const double x = std::stod(v, &used);
-    if (used == v.size() && std::isfinite(x)) return x;
-  } catch (const std::exception&) {
-  }
-  return std::nullopt;
-}
-
 // summary.md (also printed) and the plot (sweep.png, .svg, with sweep.gp and sweep.dat): the
 // metric, in its display unit (plots.hpp), against the first key with several values; one curve
 // per controller × other swept values, the worst value over the seeds. A point where any seed
@@ -68,7 +58,7 @@ FigureReport write_plot(const std::filesystem::path& dir, const SweepSpec& spec,
   std::vector<double> xs;
   bool numeric = true;
   for (const auto& v : xaxis.values) {
-    const auto x = as_number(v);
+    const auto x = finite_number(v);
     numeric = numeric && x.has_value();
     xs.push_back(x.value_or(0.0));
   }

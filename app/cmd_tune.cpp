@@ -57,15 +57,6 @@ std::string command_line(const Options& o) {
   return c;
 }
 
-std::string csv_quote(const std::string& text) {
-  std::string out = "\"";
-  for (char c : text) {
-    if (c == '"') out += '"';
-    out += (c == '\n' || c == '\r') ? ' ' : c;
-  }
-  return out + "\"";
-}
-
 std::string history_csv(const std::vector<TuneGain>& gains, const TuneResult& r) {
   std::string text = "evaluation,stage,objective,best_objective,worst_violation,worst_cost,cases_passing";
   for (const auto& g : gains) text += "," + g.key;

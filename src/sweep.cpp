@@ -74,6 +74,8 @@ std::vector<Plan> plan_runs(const SweepSpec& spec) {
   return plans;
 }
 
+}  // namespace
+
 std::string csv_quote(const std::string& text) {
   std::string out = "\"";
   for (char c : text) {
@@ -83,7 +85,15 @@ std::string csv_quote(const std::string& text) {
   return out + "\"";
 }
 
-}  // namespace
+std::optional<double> finite_number(const std::string& text) {
+  try {
+    std::size_t used = 0;
+    const double x = std::stod(text, &used);
+    if (used == text.size() && std::isfinite(x)) return x;
+  } catch (const std::exception&) {
+  }
+  return std::nullopt;
+}
 
 bool key_applies(std::string_view key, std::string_view controller) {
   const std::string_view section = key.substr(0, key.find('.'));

@@ -18,17 +18,6 @@ namespace {
 
 constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
 
-// The number in text, or nothing (the whole text must be a finite number).
-std::optional<double> number(const std::string& text) {
-  try {
-    std::size_t used = 0;
-    const double v = std::stod(text, &used);
-    if (used == text.size() && std::isfinite(v)) return v;
-  } catch (const std::exception&) {
-  }
-  return std::nullopt;
-}
-
 // The real-valued keys of a controller's section and its sub-tables, as "section.key".
 std::vector<std::pair<std::string, Range>> controller_number_keys(const std::string& controller) {
   std::vector<std::pair<std::string, Range>> keys;
@@ -91,7 +80,7 @@ TuneGain parse_gain(const std::string& text, const std::string& controller) {
   if (parts.size() != 2 && !log_given) {
     throw ScenarioError(fmt::format("--gain {}: expected {}=LO:HI or {}=LO:HI:log, got '{}'", text, g.key, g.key, rest));
   }
-  const auto lo = number(parts[0]), hi = number(parts[1]);
+  const auto lo = finite_number(parts[0]), hi = finite_number(parts[1]);
   if (!lo || !hi) {
     throw ScenarioError(fmt::format("--gain {}: expected finite numbers LO:HI, got '{}' and '{}'", text, parts[0], parts[1]));
   }

@@ -15,6 +15,7 @@
 #include <cstdint>
 #include <filesystem>
 #include <functional>
+#include <optional>
 #include <string>
 #include <string_view>
 #include <vector>
@@ -93,5 +94,10 @@ using SweepProgressFn = std::function<void(std::size_t done, std::size_t total)>
 // metric (the union over the sweep's controllers; empty where a run has none), spec_pass,
 // spec_violation, spec_violations (the violated keys, ';'-separated; docs/spec.md), wall_time_s last.
 [[nodiscard]] std::string sweep_csv(const SweepSpec& spec, const std::vector<SweepRow>& rows);
+
+// A CSV field: text in double quotes, a quote doubled, a line break turned into a space.
+[[nodiscard]] std::string csv_quote(const std::string& text);
+// The finite number the whole of text is, or nothing.
+[[nodiscard]] std::optional<double> finite_number(const std::string& text);
 
 }  // namespace cats
