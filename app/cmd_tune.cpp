@@ -235,8 +235,9 @@ void cmd_tune(const Options& o) {
   }
   const int stop = stop_requested();
   if (result.history.empty()) {
-    tx.commit();  // nothing to write but the marker: interrupted before the first evaluation
-    std::cerr << "cats: interrupted before the first evaluation; nothing tuned\n";
+    // Interrupted before the first evaluation: nothing to write, and the previous result stays.
+    std::cerr << fmt::format("cats: interrupted before the first evaluation; nothing tuned, {} is left as it was\n",
+                             dir.string());
     return;
   }
   std::vector<std::string> header = {"cats tune: the tuned gains, an overlay: cats run SCENARIO --overlay tuned.toml",
