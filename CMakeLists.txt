@@ -58,7 +58,8 @@ target_include_directories(cats PUBLIC
 # Start-up of the cats command (issue 10): on this machine each shared C++ library costs a
 # process about 1-2.5 ms to map and relocate (libstdc++ alone 2.7 ms, bench/results.md). With
 # CATS_SELF_CONTAINED, fmt and toml++ are compiled in (their header-only modes) and SUNDIALS,
-# libstdc++ and libgcc are linked statically, so that the command needs only libc and libm.
+# libstdc++ and libgcc are linked statically, so that the command needs only libc and libm, and
+# libnlopt (a C library; Debian ships no static one).
 if(CATS_SANITIZE)
   set(CATS_SELF_CONTAINED_DEFAULT OFF)
 else()
