@@ -32,6 +32,8 @@ find_package(fmt REQUIRED)
 find_package(nlohmann_json 3 REQUIRED)
 find_package(Threads REQUIRED)
 find_package(SUNDIALS 6 REQUIRED CONFIG)  # Debian libsundials-dev: CVODE for stiff plants (the rig)
+find_package(PkgConfig REQUIRED)
+pkg_check_modules(NLOPT REQUIRED IMPORTED_TARGET nlopt)  # Debian libnlopt-cxx-dev (nlopt.hpp): cats tune
 
 function(cats_warnings target)
   target_compile_options(${target} PRIVATE -Wall -Wextra -Wpedantic -Wshadow -Wconversion
@@ -56,7 +58,8 @@ target_include_directories(cats PUBLIC
 # Start-up of the cats command (issue 10): on this machine each shared C++ library costs a
 # process about 1-2.5 ms to map and relocate (libstdc++ alone 2.7 ms, bench/results.md). With
 # CATS_SELF_CONTAINED, fmt and toml++ are compiled in (their header-only modes) and SUNDIALS,
-# libstdc++ and libgcc are linked statically, so that the command needs only libc and libm.
+# libstdc++ and libgcc are linked statically, so that the command needs only libc and libm, and
+# libnlopt (a C library; Debian ships no static one).
 if(CATS_SANITIZE)
   set(CATS_SELF_CONTAINED_DEFAULT OFF)
 else()
@@ -73,7 +76,7 @@ else()
 endif()
 target_link_libraries(cats
   PUBLIC Eigen3::Eigen Boost::headers
-  PRIVATE ${CATS_FMT} nlohmann_json::nlohmann_json Threads::Threads
+  PRIVATE ${CATS_FMT} nlohmann_json::nlohmann_json Threads::Threads PkgConfig::NLOPT
           SUNDIALS::cvode_${CATS_SUNDIALS_KIND} SUNDIALS::nvecserial_${CATS_SUNDIALS_KIND}
           SUNDIALS::sunlinsoldense_${CATS_SUNDIALS_KIND} SUNDIALS::sunmatrixdense_${CATS_SUNDIALS_KIND})
 if(CATS_SANITIZE OR CATS_SELF_CONTAINED)
