@@ -24,6 +24,10 @@ RunOutput run_scenario(const Scenario& scenario, const std::string& controller, 
   if (options.keep_trajectory) out.result.trajectory = std::move(recorder.trajectory());
   out.metrics = metrics.metrics();
   for (auto& m : fault_metrics.metrics()) out.metrics.push_back(std::move(m));
+  if (scenario.sim.safety.enabled) {  // docs/safety.md: when the net tripped (null: never) and which check
+    out.metrics.emplace_back("safety_trip_s", out.result.safety_trip_s);
+    out.metrics.emplace_back("safety_trip_code", static_cast<double>(out.result.safety_trip_code));
+  }
   context.complete = out.result.complete;
   context.end_time_s = out.result.end_time_s;
   out.spec = evaluate_spec(spec, out.metrics, scenario.sim, scenario.spec, context);

@@ -19,6 +19,8 @@ constexpr Range kRate = Range::positive(1e7);
 constexpr Range kTorque = Range::symmetric(1e12);
 constexpr Range kDamping = Range::symmetric(1e15);
 constexpr Range kPressureDrop = Range::positive(1e9);
+constexpr Range kTorqueRate = Range::positive(1e15);   // N·m/s
+constexpr Range kDampingRate = Range::positive(1e18);  // N·m·s/s
 
 DobapcParams parse_dobapc(SectionReader& dob, const ControllerContext& context) {
   const Scenario& sc = context.scenario;
@@ -44,6 +46,10 @@ DobapcParams parse_dobapc(SectionReader& dob, const ControllerContext& context) 
   d.t_max_nm = dob.optional_number("t_max_nm", kTorque, {"T̂ projection bound, eq. (12); unset: 2·A·L·(Ps - P2)"});
   d.b_min_n_m_s = dob.optional_number("b_min_n_m_s", kDamping, {"B̂ bound; unset: none"});
   d.b_max_n_m_s = dob.optional_number("b_max_n_m_s", kDamping, {"B̂ bound; unset: none"});
+  d.t_hat_rate_limit_nm_per_s =
+      dob.optional_number("t_hat_rate_limit_nm_per_s", kTorqueRate, {"|dT̂/dt| at most this (docs/safety.md); unset: no limit", "N·m/s"});
+  d.b_hat_rate_limit_n_m_s_per_s = dob.optional_number("b_hat_rate_limit_n_m_s_per_s", kDampingRate,
+                                                       {"|dB̂/dt| at most this; unset: no limit", "N·m·s/s"});
   d.acceleration = dob.enumeration("acceleration_source", d.acceleration, acceleration_source_names(),
                                    {"ẋ2 in ẏ3: the observer's, or 0"});
   d.discretisation = dob.enumeration("discretisation", d.discretisation, dobapc_discretisation_names(),
@@ -82,6 +88,8 @@ std::vector<ParamProblem> DobapcParams::validate() const {
   if (t_max_nm) kTorque.check("t_max_nm", *t_max_nm, out);
   if (b_min_n_m_s) kDamping.check("b_min_n_m_s", *b_min_n_m_s, out);
   if (b_max_n_m_s) kDamping.check("b_max_n_m_s", *b_max_n_m_s, out);
+  if (t_hat_rate_limit_nm_per_s) kTorqueRate.check("t_hat_rate_limit_nm_per_s", *t_hat_rate_limit_nm_per_s, out);
+  if (b_hat_rate_limit_n_m_s_per_s) kDampingRate.check("b_hat_rate_limit_n_m_s_per_s", *b_hat_rate_limit_n_m_s_per_s, out);
   kPressureDrop.check("min_valve_pressure_drop_pa", min_valve_pressure_drop_pa, out);
   if (enum_name(acceleration_source_names(), acceleration) == "?") {
     out.push_back({"acceleration_source", "one of observer, none", fmt::format("{}", static_cast<int>(acceleration))});
@@ -123,6 +131,8 @@ Dobapc::Dobapc(DobapcParams params) : p_(std::move(params)) {
   t_max_ = p_.t_max_nm.value_or(bound);
   b_min_ = p_.b_min_n_m_s.value_or(-inf);
   b_max_ = p_.b_max_n_m_s.value_or(inf);
+  t_rate_max_ = p_.t_hat_rate_limit_nm_per_s.value_or(inf);
+  b_rate_max_ = p_.b_hat_rate_limit_n_m_s_per_s.value_or(inf);
 }
 
 double Dobapc::observer_gain_ratio(double period_s) const noexcept {
@@ -176,8 +186,9 @@ Dobapc::Terms Dobapc::terms_with_acceleration(std::span<const double> xc, const 
   if ((t_hat >= t_max_ && t_rate > 0.0) || (t_hat <= t_min_ && t_rate < 0.0)) t_rate = 0.0;
   double b_rate = -p_.beta2 * x2 / J * rho * k.x2_tilde + gamma2;
   if ((b_hat >= b_max_ && b_rate > 0.0) || (b_hat <= b_min_ && b_rate < 0.0)) b_rate = 0.0;
-  k.t_hat_dot = t_rate;
-  k.b_hat_dot = b_rate;
+  // The optional rate limits (docs/safety.md); with none set, ±∞ leaves the rates as they are.
+  k.t_hat_dot = std::clamp(t_rate, -t_rate_max_, t_rate_max_);
+  k.b_hat_dot = std::clamp(b_rate, -b_rate_max_, b_rate_max_);
 
   // eq. (17): virtual pressure command y3 and the inner-loop error z3.
   k.y3 = p2 + (L / J * t_hat + x2 / J * b_hat + r.a_mps2 - p_.lambda * k.e_dot - p_.eta1 * k.s) / a;

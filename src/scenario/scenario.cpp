@@ -73,7 +73,7 @@ namespace {
 // The sections of the scenario format that are the simulation's own, in the order they are read.
 const std::vector<std::string>& simulation_section_names() {
   static const std::vector<std::string> names = {"limits",  "scenario", "initial",    "load",
-                                                 "reference", "control", "sensors", "integrator", "spec"};
+                                                 "reference", "control", "sensors", "integrator", "spec", "safety"};
   return names;
 }
 
@@ -132,6 +132,7 @@ Scenario read_scenario(const toml::table& root, const std::filesystem::path& fil
     if (e.section != "plant") read(e.section, e.parse);
   }
   read("spec", detail::parse_spec_section);
+  read("safety", detail::parse_safety_section);  // after [plant] and [control]
   detail::parse_fault_tables(root, fname, sc);  // [[fault]], after the mode and the plant
   return sc;
 }

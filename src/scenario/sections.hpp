@@ -16,6 +16,7 @@ void parse_control_section(Section& sec, Scenario& sc);     // [control]: contro
 void parse_sensors_section(Section& sec, Scenario& sc);     // [sensors]: sampled mode's sensors
 void parse_integrator_section(Section& sec, Scenario& sc);  // [integrator]
 void parse_spec_section(Section& sec, Scenario& sc);        // [spec]: what a run must keep to pass
+void parse_safety_section(Section& sec, Scenario& sc);      // [safety]: the sampled loop's safety net
 // [[fault]] (an array of tables, so not a Section): each table's fault, in file order, into sc.sim.faults.
 void parse_fault_tables(const toml::table& root, const std::string& file, Scenario& sc);
 

@@ -6,9 +6,11 @@
 
 namespace cats {
 
-RowEmitter::RowEmitter(const ClosedLoop& loop, const SampledLoopState* sampled, RowSink& sink)
-    : loop_(loop), sampled_(sampled), sink_(sink), columns_(trajectory_columns(loop.controller())) {
+RowEmitter::RowEmitter(const ClosedLoop& loop, const SampledLoopState* sampled, RowSink& sink, bool safety)
+    : loop_(loop), sampled_(sampled), sink_(sink), columns_(trajectory_columns(loop.controller())),
+      safety_(safety && sampled != nullptr) {
   if (loop.faults() != nullptr) columns_.emplace_back("faults_active");  // faults.hpp: only with faults
+  if (safety_) columns_.emplace_back("safety_tripped");                  // safety.hpp: only with the net on
   row_.resize(columns_.size());
 }
 
@@ -19,7 +21,7 @@ void RowEmitter::emit(double t_s, std::span<const double> z) noexcept {
   const Measurement y = plant.measure(t_s, loop_.plant_part(z));
   const Reference r = reference_at(loop_.reference(), t_s);
   const FaultRuntime* faults = loop_.faults();
-  const std::size_t extra = faults != nullptr ? 1 : 0;  // faults_active
+  const std::size_t extra = (faults != nullptr ? 1 : 0) + (safety_ ? 1 : 0);  // faults_active, safety_tripped
   const std::span<double> signals =
       std::span<double>(row_).subspan(kBaseColumns + xc.size(), row_.size() - kBaseColumns - xc.size() - extra);
   // The command applied from t_s on: the held one (sampled), or the law's, limited (continuous);
@@ -32,7 +34,8 @@ void RowEmitter::emit(double t_s, std::span<const double> z) noexcept {
                                      u_v,     plant.load_torque_nm(t_s), y.x_m - r.x_m};
   std::copy(std::begin(base), std::end(base), row_.begin());
   std::copy(xc.begin(), xc.end(), row_.begin() + kBaseColumns);
-  if (faults != nullptr) row_.back() = static_cast<double>(faults->active_mask());
+  if (faults != nullptr) row_[kBaseColumns + xc.size() + signals.size()] = static_cast<double>(faults->active_mask());
+  if (safety_) row_.back() = static_cast<double>(sampled_->safety.code);
   sink_.row(row_);
 }
 

@@ -42,7 +42,8 @@ class OutputGrid {
 class RowEmitter {
  public:
   // sampled: the sampled loop's state (its held command is u_v), or null for continuous control.
-  RowEmitter(const ClosedLoop& loop, const SampledLoopState* sampled, RowSink& sink);
+  // safety: the safety net is on (the sampled state's SafetyState gives safety_tripped).
+  RowEmitter(const ClosedLoop& loop, const SampledLoopState* sampled, RowSink& sink, bool safety = false);
 
   [[nodiscard]] const std::vector<std::string>& columns() const noexcept { return columns_; }
   void begin(std::size_t expected_rows) { sink_.begin(columns_, expected_rows); }
@@ -57,6 +58,7 @@ class RowEmitter {
   RowSink& sink_;
   std::vector<std::string> columns_;
   std::vector<double> row_;
+  bool safety_ = false;
 };
 
 }  // namespace cats

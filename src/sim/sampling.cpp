@@ -108,7 +108,7 @@ SampledIo::SampledIo(const SamplingEffects& effects, double period_s, double com
       limit_v_(command_limit_v) {}
 
 SampledLoopState SampledIo::initial_state() const {
-  return SampledLoopState{0.0, DelayLine(effects_.delay_samples), SensorMemory{GaussianNoise(effects_.seed), {}}};
+  return SampledLoopState{0.0, DelayLine(effects_.delay_samples), SensorMemory{GaussianNoise(effects_.seed), {}}, SafetyState{}};
 }
 
 void SampledIo::submit(SampledLoopState& state, double t_s, double u_limited_v) const noexcept {

@@ -150,6 +150,9 @@ void validate(const SimulationSettings& s) {
   positive(s.integrator.rel_tol, "integrator rel_tol");
   positive(s.integrator.abs_tol, "integrator abs_tol");
   if (s.mode == ControlMode::sampled) positive(s.sample_period_s, "sample_period_s");
+  if (s.safety.enabled && s.mode != ControlMode::sampled) {
+    throw std::invalid_argument("the safety net ([safety] enabled = true) needs control.mode = \"sampled\": it checks the PLC's samples");
+  }
   if (!(s.sampling.delay_samples >= 0.0) || !std::isfinite(s.sampling.delay_samples)) {
     throw std::invalid_argument(fmt::format("delay_samples must be >= 0, got {}", s.sampling.delay_samples));
   }
@@ -184,6 +187,9 @@ SimulationResult simulate(const Plant& plant, const Controller& controller, cons
   const SampledIo io(settings.sampling, ts, settings.command_limit_v);
   SampledLoopState sampled_state = io.initial_state();
   const LoopSystem system(loop, sampled ? &sampled_state : nullptr);
+  // The safety net (safety.hpp), between the sensed sample and the controller; none: off.
+  std::optional<SafetyNet> net;
+  if (settings.safety.enabled) net.emplace(settings.safety, ts);
 
   const std::size_t n = plant.state_size();
   const std::size_t m = controller.state_size();
@@ -197,7 +203,7 @@ SimulationResult simulate(const Plant& plant, const Controller& controller, cons
   for (auto name : controller.state_names()) result.state_names.emplace_back(name);
 
   const OutputGrid outputs(settings.duration_s, settings.output_period_s);
-  RowEmitter emitter(loop, sampled ? &sampled_state : nullptr, sink);
+  RowEmitter emitter(loop, sampled ? &sampled_state : nullptr, sink, net.has_value());
   emitter.begin(outputs.size());
 
   // Sampled, the controller's memory is not integrated: only the plant's stiffness counts.
@@ -238,8 +244,17 @@ SimulationResult simulate(const Plant& plant, const Controller& controller, cons
       const Measurement y_sensed = io.sense(sampled_state, plant.measure(t, loop.plant_part(z)), fault_state);
       // The limited command of this sample (before DAC and delay) and the memory after it, in one
       // call; the memory is written after the row of this instant, which logs it as it was.
-      const double u_sample_v = controller.sampled_command_and_advance(loop.controller_part(z), y_sensed, r, settings.command_limit_v,
-                                                                       ts, std::span<double>(xc_next.data(), m));
+      const auto xc_now = loop.controller_part(z);
+      double u_sample_v = 0.0;
+      if (net && net->check(sampled_state.safety, t, y_sensed)) {
+        // Tripped: the fail-safe command, and the controller's memory frozen as it is.
+        u_sample_v = net->fail_safe_command(sampled_state.safety, y_sensed, r, settings.command_limit_v);
+        std::copy(xc_now.begin(), xc_now.end(), xc_next.begin());
+      } else {
+        u_sample_v = controller.sampled_command_and_advance(xc_now, y_sensed, r, settings.command_limit_v, ts,
+                                                            std::span<double>(xc_next.data(), m));
+      }
+      if (net) SafetyNet::record_command(sampled_state.safety, u_sample_v);
       if (!std::isfinite(u_sample_v)) {
         status = outcome.fail(RunStatus::diverged, t, z, "the controller's command is not finite");
         break;
@@ -298,6 +313,10 @@ SimulationResult simulate(const Plant& plant, const Controller& controller, cons
   result.final_state = z;
   result.steps = integrator->steps();
   result.rhs_calls = system.calls;
+  if (net) {
+    result.safety_trip_s = sampled_state.safety.trip_s;
+    result.safety_trip_code = sampled_state.safety.code;
+  }
   result.wall_time_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - wall_start).count();
   emitter.end({result.complete, result.interrupted, result.error, result.end_time_s});
   return result;

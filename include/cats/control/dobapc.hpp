@@ -61,6 +61,11 @@ struct DobapcParams {
   // Optional bounds on B̂ (the paper has no projection on B̂); off by default.
   std::optional<double> b_min_n_m_s;
   std::optional<double> b_max_n_m_s;
+  // Optional limits on the adaptation's rates |dT̂/dt| and |dB̂/dt| (docs/safety.md), off by
+  // default (the paper has none): eq. (11)'s rates are clamped to ±limit after the projection, in
+  // continuous and sampled mode alike, so that a sampled update moves T̂ by at most limit·Ts.
+  std::optional<double> t_hat_rate_limit_nm_per_s;
+  std::optional<double> b_hat_rate_limit_n_m_s_per_s;
   // R is never taken below √(this pressure drop), so u stays finite when P1 reaches Ps or Pt.
   // 1 bar is our assumption; the ±10 V valve limit bounds u anyway.
   double min_valve_pressure_drop_pa = 1e5;
@@ -149,6 +154,7 @@ class Dobapc final : public Controller {
   DobapcParams p_;
   double t_min_, t_max_;
   double b_min_, b_max_;
+  double t_rate_max_, b_rate_max_;  // +∞ unless limited
 };
 
 // ±2·A·L·(Ps − P2): the default bound of T̂.

@@ -14,6 +14,7 @@
 #include <vector>
 
 #include "cats/plant/plant.hpp"
+#include "cats/sim/safety.hpp"
 
 namespace cats {
 
@@ -135,6 +136,7 @@ struct SampledLoopState {
   double held_u_v = 0.0;  // the command the valve receives until the next application (V)
   DelayLine pending;      // (application time, DAC(u)) in order
   SensorMemory sensors;
+  SafetyState safety;     // the safety net's memory ([safety], safety.hpp); unused when it is off
 };
 
 // What a sampled loop puts between plant and controller, as rules on a SampledLoopState: sense()

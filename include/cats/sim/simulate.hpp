@@ -1,12 +1,14 @@
 #pragma once
 // Runs a closed loop over a scenario's duration and records its trajectory.
 #include <functional>
+#include <limits>
 #include <string>
 #include <utility>
 #include <vector>
 
 #include "cats/sim/closed_loop.hpp"
 #include "cats/sim/faults.hpp"
+#include "cats/sim/safety.hpp"
 #include "cats/sim/sampling.hpp"
 #include "cats/sim/sink.hpp"
 
@@ -64,6 +66,7 @@ struct SimulationSettings {
   IntegratorSettings integrator;
   WorkLimits limits;
   std::vector<Fault> faults;      // [[fault]] tables, in file order (faults.hpp)
+  SafetySettings safety;          // [safety]: sampled mode only, off by default (safety.hpp)
 };
 
 struct SimulationResult {
@@ -79,6 +82,9 @@ struct SimulationResult {
   IntegratorMethod integrator = IntegratorMethod::dopri5;  // the method that ran ("auto" resolved)
   std::size_t steps = 0;      // accepted integrator steps
   std::size_t rhs_calls = 0;  // evaluations of the closed loop's right-hand side (Jacobians included)
+  // [safety] enabled: the sample at which the net tripped (NaN: never) and its safety_trip_code.
+  double safety_trip_s = std::numeric_limits<double>::quiet_NaN();
+  int safety_trip_code = 0;
 };
 
 // The loop that settings run a controller in, for the controller's validate(loop).
