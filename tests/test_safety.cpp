@@ -105,12 +105,14 @@ TEST(SafetyChecks, StuckTripsAfterExactlyNRepeatsAndARepeatNeedsTheCommand) {
   const SafetyNet gated(s, kTs);
   SafetyState st3;
   for (std::size_t k = 0; k < ys.size(); ++k) {
-    SafetyNet::record_command(st3, k < 20 ? 0.5 : 2.0);  // |u| >= 1 V from sample 21's check on
+    // The previous sample's command: 0.5 V up to sample 19, 2 V from then on, so that repeats
+    // count from sample 20's check: 20..24 are the 5.
+    SafetyNet::record_command(st3, k < 20 ? 0.5 : 2.0);
     if (gated.check(st3, static_cast<double>(k) * kTs, ys[k])) {
-      EXPECT_EQ(k, 25U);  // repeats counted at 21..25
+      EXPECT_EQ(k, 24U);
       break;
     }
-    ASSERT_LT(k, 25U);
+    ASSERT_LT(k, 24U);
   }
   EXPECT_TRUE(st3.tripped);
   // A band: changes of at most 100 Pa count as repeats.
@@ -195,7 +197,9 @@ TEST(SafetyRuns, AStuckP1TripsAfterNSamplesAndZeroCommandsZeroVoltsWithTheMemory
   for (std::size_t r = trip_row; r < tr.rows(); ++r) {
     ASSERT_EQ(tr.at(r, flag), 11.0) << "row " << r;
     // One sample of delay: the valve receives the fail-safe 0 V from the next sample on.
-    if (r > trip_row) ASSERT_EQ(tr.at(r, u_col), 0.0) << "row " << r;
+    if (r > trip_row) {
+      ASSERT_EQ(tr.at(r, u_col), 0.0) << "row " << r;
+    }
     // The memory the trip sample left is kept to the end.
     ASSERT_EQ(tr.at(r, that), tr.at(trip_row, that)) << "row " << r;
     ASSERT_EQ(tr.at(r, vhat), tr.at(trip_row, vhat)) << "row " << r;
@@ -205,8 +209,8 @@ TEST(SafetyRuns, AStuckP1TripsAfterNSamplesAndZeroCommandsZeroVoltsWithTheMemory
 
 TEST(DobapcRateLimit, BoundsTheTorqueEstimatesStepPerSampleExactly) {
   test::TempDir dir;
-  const double limit = 2e6;  // N·m/s: 2000 N·m per 1 ms sample
-  const Scenario sc = plc_with(dir, "", {"dobapc.t_hat_rate_limit_nm_per_s=2e6"});
+  const double limit = 1e6;  // N·m/s: 1000 N·m per 1 ms sample
+  const Scenario sc = plc_with(dir, "", {"dobapc.t_hat_rate_limit_nm_per_s=1e6"});
   const RunOutput out = run_scenario(sc, "dobapc");
   ASSERT_TRUE(out.result.complete) << out.result.error;
   const Trajectory& tr = out.result.trajectory;
@@ -224,27 +228,46 @@ TEST(DobapcRateLimit, BoundsTheTorqueEstimatesStepPerSampleExactly) {
   EXPECT_GT(free_largest, 2.0 * limit * kTs);
 }
 
-// max |T̂(t) − T(t)| over t ≥ 2 s (the fault's onset).
-double torque_estimate_excursion(const RunOutput& out) {
+// max |T̂(t) − T̂(t_from)| over t_from ≤ t ≤ t_to.
+double torque_estimate_excursion(const RunOutput& out, double t_from, double t_to) {
   const Trajectory& tr = out.result.trajectory;
-  const std::size_t t_col = tr.column("t_s"), that = tr.column("t_hat_nm"), load = tr.column("load_torque_nm");
-  double worst = 0.0;
+  const std::size_t t_col = tr.column("t_s"), that = tr.column("t_hat_nm");
+  double start = std::numeric_limits<double>::quiet_NaN(), worst = 0.0;
   for (std::size_t r = 0; r < tr.rows(); ++r) {
-    if (tr.at(r, t_col) >= 2.0) worst = std::max(worst, std::abs(tr.at(r, that) - tr.at(r, load)));
+    const double t = tr.at(r, t_col);
+    if (t < t_from - 1e-9 || t > t_to + 1e-9) continue;
+    if (std::isnan(start)) start = tr.at(r, that);
+    worst = std::max(worst, std::abs(tr.at(r, that) - start));
   }
   return worst;
 }
 
-TEST(DobapcRateLimit, AStuckP1MovesTheTorqueEstimateLessWithTheLimitAndLessStillWithTheNet) {
+TEST(DobapcRateLimit, AStuckP1MovesTheTorqueEstimateLessWithTheNetWhichFreezesIt) {
+  // A stuck p1 makes the observer read a constant load (T̂ − T = 2AL·(p1_stuck − p1), test_faults):
+  // T̂ wanders as the true p1 does. The net trips 50 samples after the onset and freezes T̂ there.
   test::TempDir dir;
   const RunOutput free = run_scenario(plc_with(dir, kStuckP1), "dobapc");
-  const RunOutput limited = run_scenario(plc_with(dir, kStuckP1, {"dobapc.t_hat_rate_limit_nm_per_s=2e6"}), "dobapc");
   const RunOutput net = run_scenario(plc_with(dir, std::string("[safety]\nenabled = true\n") + kStuckP1), "dobapc");
-  ASSERT_TRUE(free.result.complete && limited.result.complete && net.result.complete);
-  const double e_free = torque_estimate_excursion(free), e_limited = torque_estimate_excursion(limited);
-  const double e_net = torque_estimate_excursion(net);
-  EXPECT_LT(e_limited, e_free) << e_limited << " vs " << e_free;
-  EXPECT_LT(e_net, e_free) << e_net << " vs " << e_free;
+  ASSERT_TRUE(free.result.complete && net.result.complete);
+  const double e_free = torque_estimate_excursion(free, 2.0, 10.0), e_net = torque_estimate_excursion(net, 2.0, 10.0);
+  EXPECT_LT(e_net, 0.5 * e_free) << e_net << " vs " << e_free;
+  EXPECT_EQ(torque_estimate_excursion(net, 2.050, 10.0), 0.0);  // frozen from the trip on
+}
+
+TEST(DobapcRateLimit, AWrongP1MovesTheTorqueEstimateAtMostAtTheLimit) {
+  // A +5 MPa bias on p1 shifts the observer's load by 2AL·5 MPa ≈ 1.4e7 N·m within a few
+  // observer time constants (1/α = 0.5 ms); with the limit 1e7 N·m/s T̂ moves at most
+  // 1e7·(t − 2 s), exactly, sample by sample.
+  test::TempDir dir;
+  const std::string bias = "[[fault]]\nkind = \"bias\"\ntarget = \"p1\"\nstart_s = 2.0\noffset_pa = 5e6\n";
+  const RunOutput free = run_scenario(plc_with(dir, bias), "dobapc");
+  const RunOutput limited = run_scenario(plc_with(dir, bias, {"dobapc.t_hat_rate_limit_nm_per_s=1e7"}), "dobapc");
+  ASSERT_TRUE(free.result.complete && limited.result.complete);
+  const double window_s = 0.1;
+  const double e_free = torque_estimate_excursion(free, 2.0, 2.0 + window_s);
+  const double e_limited = torque_estimate_excursion(limited, 2.0, 2.0 + window_s);
+  EXPECT_LE(e_limited, 1e7 * window_s * (1.0 + 1e-9));
+  EXPECT_GT(e_free, 2.0 * 1e7 * window_s) << e_free;
 }
 
 TEST(SafetyInput, BadSafetyKeysAreErrorsNamingTheKey) {
