@@ -6,6 +6,7 @@
 set -euo pipefail
 cats=${1:-build/cats}
 work=${2:-$(mktemp -d)}
+mkdir -p "$work"
 here=$(cd "$(dirname "$0")/.." && pwd)
 base="$here/scenarios/paper-plc.toml"
 
@@ -15,6 +16,7 @@ fault_text() {
     bias_x) printf '[[fault]]\nkind = "bias"\ntarget = "x"\nstart_s = 2.0\noffset_m = 1e-4\n' ;;
     broken_wire) printf '[[fault]]\nkind = "broken_wire"\nstart_s = 2.0\n' ;;
     stuck_spool) printf '[[fault]]\nkind = "stuck_spool"\nstart_s = 2.0\n' ;;
+    spikes_x) printf '[[fault]]\nkind = "spikes"\ntarget = "x"\nstart_s = 2.0\namplitude_m = 1e-3\nrate_hz = 1.0\n' ;;
   esac
 }
 config_text() {
@@ -29,7 +31,7 @@ metric() { python3 -c 'import json,sys; m=json.load(open(sys.argv[1])); v=m.get(
 
 echo "| fault | controller | net | max \|e\| after onset (mm) | recovery (s) | trip (s) | trip code |"
 echo "|---|---|---|---|---|---|---|"
-for f in stuck_p1 bias_x broken_wire stuck_spool; do
+for f in stuck_p1 bias_x spikes_x broken_wire stuck_spool; do
   for c in pid adrc dobapc; do
     for n in none hold zero rate_limit; do
       [[ $n == rate_limit && $c != dobapc ]] && continue

@@ -58,7 +58,7 @@ struct SafetySettings {
   std::array<int, kSafetySensors> stuck_samples = {0, 50, 50, 0};
   std::array<double, kSafetySensors> stuck_band = {0.0, 0.0, 0.0, 0.0};
   double stuck_min_command_v = 0.0;
-  FailSafe fail_safe = FailSafe::hold;
+  FailSafe fail_safe = FailSafe::zero;  // docs/safety.md: why zero, not hold
   double hold_kp_v_per_m = 500.0;
   double hold_kd_v_s_per_m = 0.0;
 };

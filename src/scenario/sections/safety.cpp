@@ -10,10 +10,10 @@ namespace cats::detail {
 void parse_safety_section(Section& sec, Scenario& sc) {
   SafetySettings& s = sc.sim.safety;
   s.enabled = sec.boolean("enabled", s.enabled, {"check the sensors and switch to the fail-safe on a trip (sampled mode)"});
-  s.fail_safe = sec.choice("fail_safe", "hold", {"hold", "zero"},
-                           {"after a trip: hold = position loop on x (0 V if x tripped), zero = 0 V"}) == "zero"
-                    ? FailSafe::zero
-                    : FailSafe::hold;
+  s.fail_safe = sec.choice("fail_safe", std::string(fail_safe_name(s.fail_safe)), {"hold", "zero"},
+                           {"after a trip: zero = 0 V; hold = position loop on x (0 V if x tripped)"}) == "hold"
+                    ? FailSafe::hold
+                    : FailSafe::zero;
   // Plausible ranges (ours, docs/safety.md): x within ± half the rig's 400 mm stroke (section 4),
   // v within ±0.5 m/s (five times the 0.1 m/s of PID's limit cycle on paper-plc.toml), pressures
   // within [Pt − margin, Ps + margin].
