@@ -126,6 +126,7 @@ TEST(SafetyChecks, StuckTripsAfterExactlyNRepeatsAndARepeatNeedsTheCommand) {
 TEST(SafetyFailSafe, ZeroIsZeroVoltsAndHoldIsAPositionLoopThatDistrustsATrippedX) {
   SafetySettings s;
   s.enabled = true;
+  s.fail_safe = FailSafe::hold;
   s.hold_kp_v_per_m = 500.0;
   const Reference r{1e-3, 0.0, 0.0, 0.0};
   const Measurement y = sample(-1e-3, 0.01, 1e6, 5e5);
@@ -178,7 +179,7 @@ TEST(SafetyRuns, TheFaultFreePlcRunsNeverTripAndRunAsWithoutTheNet) {
   }
 }
 
-const char* kStuckP1 = "[[fault]]\nkind = \"stuck\"\ntarget = \"p1\"\nstart_s = 2.0\n";
+constexpr const char* kStuckP1 = "[[fault]]\nkind = \"stuck\"\ntarget = \"p1\"\nstart_s = 2.0\n";
 
 TEST(SafetyRuns, AStuckP1TripsAfterNSamplesAndZeroCommandsZeroVoltsWithTheMemoryFrozen) {
   test::TempDir dir;
@@ -289,6 +290,7 @@ TEST(SafetyInput, BadSafetyKeysAreErrorsNamingTheKey) {
   }
   EXPECT_NE(cont2.find("safety.enabled: expected false in continuous mode"), std::string::npos) << cont2;
   EXPECT_NE(cont2.find("c.toml:"), std::string::npos) << cont2;
+  EXPECT_EQ(plc_with(dir, "[safety]\nenabled = true\n").sim.safety.fail_safe, FailSafe::zero);  // the default
   const std::string fs = error_of("[safety]\nfail_safe = \"stop\"\n");
   EXPECT_NE(fs.find("safety.fail_safe: expected one of hold, zero, got \"stop\""), std::string::npos) << fs;
   const std::string n = error_of("[safety]\nstuck_samples_p1 = -1\n");
