@@ -1,4 +1,4 @@
-// cats sweep SCENARIO --set KEY=V1,V2,… [--set …] [--sample KEY=DIST --runs N [--seed S] [--lhs]]
+// cats sweep SCENARIO --set KEY=V1,V2,… [--set …] [--sample KEY=DIST --runs N [--seed S] [--lhs]] [--overlay FILE]
 //            [--controllers A,B] [--seeds N] [--jobs N]
 //            [--metric NAME] [--threshold VALUE] [--out DIR] [--max-runs N] [--allow-failures] [--no-figures]
 #include <cmath>
@@ -36,6 +36,7 @@ struct Options {
   bool allow_failures = false;
   bool require_pass = false;
   bool no_figures = false;
+  std::vector<std::string> overlays;  // --overlay FILE
   std::vector<std::string> samples;  // --sample KEY=DIST
   std::uint64_t runs = 0;
   std::uint64_t sample_seed = 1;
@@ -239,6 +240,7 @@ void cmd_sweep(const Options& o) {
   install_stop_handlers();
   SweepSpec spec;
   spec.scenario = o.scenario;
+  spec.overlays.assign(o.overlays.begin(), o.overlays.end());
   if (o.sets.empty() && o.samples.empty()) {
     throw ScenarioError("--set KEY=V1,V2,… or --sample KEY=DIST is required (at least one swept or sampled key)");
   }
@@ -253,7 +255,7 @@ void cmd_sweep(const Options& o) {
   spec.max_runs = o.max_runs;
   validate_sweep(spec);
   {
-    const Scenario base = load_scenario(spec.scenario);
+    const Scenario base = load_scenario(spec.scenario, {}, spec.overlays);
     bool known = false;
     std::vector<std::string> names;
     for (const auto& c : spec.controllers) {
@@ -266,7 +268,7 @@ void cmd_sweep(const Options& o) {
       throw ScenarioError(fmt::format("--metric {}: no such metric (known: {})", o.metric, fmt::join(names, ", ")));
     }
   }
-  const Scenario base = load_scenario(spec.scenario);
+  const Scenario base = load_scenario(spec.scenario, {}, spec.overlays);
   print_warnings(base);
   const std::filesystem::path dir = o.out.empty() ? default_out(base, "sweep") : std::filesystem::path(o.out);
   OutputTransaction tx = prepare_out_dir(dir, "sweep");
@@ -336,6 +338,10 @@ void register_sweep(CLI::App& app) {
   cmd->add_option("--set", o.sets,
                   "Swept key and its values, KEY=V1,V2,… (repeatable; the grid is the product; the first "
                   "key with several values is the plot's x axis; a single value is a plain override)")
+      ->allow_extra_args(false);
+  cmd->add_option("--overlay", o.overlays,
+                  "A TOML file merged into every run's scenario before the swept and sampled values, e.g. the "
+                  "tuned.toml of cats tune (repeatable, in order; docs/tune.md)")
       ->allow_extra_args(false);
   cmd->add_option("--sample", o.samples,
                   "Monte Carlo: draw a numeric key, KEY=uniform(a,b), normal(mu,sigma), truncnormal(mu,sigma,lo,hi) or "

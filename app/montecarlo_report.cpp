@@ -72,6 +72,7 @@ std::string shell_word(const std::string& word) {
 
 std::string rerun_command(const SweepSpec& spec, const SweepRow& row) {
   std::vector<std::string> words = {"cats", "run", spec.scenario.string(), "--controller", row.controller};
+  for (const auto& overlay : spec.overlays) words.insert(words.end(), {"--overlay", overlay.string()});
   for (std::size_t a = 0; a < spec.axes.size(); ++a) {
     if (!row.values[a].empty()) words.insert(words.end(), {"--set", spec.axes[a].key + "=" + row.values[a]});
   }

@@ -13,21 +13,15 @@ set -euo pipefail
 cd "$(dirname "$0")/.."
 CATS=${CATS:-build/cats}
 OUT=${OUT:-results/mc-rig-plc}
-u20() { awk -v x="$1" 'BEGIN { printf "uniform(%.6g,%.6g)", 0.8 * x, 1.2 * x }'; }
+SAMPLES=()  # the Monte Carlo set, one --sample per line of scripts/mc-set.txt
+while IFS= read -r line; do
+  case "$line" in ''|'#'*) ;; *) SAMPLES+=(--sample "$line") ;; esac
+done < scripts/mc-set.txt
 start=$(date +%s.%N)
 "$CATS" sweep scenarios/rig-plc.toml --controllers "${CONTROLLERS:-pid,adrc,dobapc}" \
   --set scenario.duration_s=5 --set integrator.method=cvode --set integrator.rel_tol=1e-5 --set integrator.abs_tol=1e-5 \
   --runs "${RUNS:-2000}" --seed 1 --jobs "${JOBS:-$(nproc)}" --max-runs 100000 --allow-failures \
-  --sample "plant.inertia_kg_m2=$(u20 2.45e6)" \
-  --sample "rig.oil.bulk_modulus_pa=$(u20 1.5e9)" \
-  --sample "rig.servo_valve.flow_gain_m3_per_s_v_sqrt_pa=$(u20 1.43e-7)" \
-  --sample "rig.cylinders.internal_leakage_m3_per_s_pa=$(u20 1e-14)" \
-  --sample "rig.bearing.viscous_n_m_s=$(u20 1e5)" \
-  --sample "rig.bearing.coulomb_nm=$(u20 5e4)" \
-  --sample "rig.seals.static_n=$(u20 1.5e4)" \
-  --sample "rig.seals.coulomb_n=$(u20 1e4)" \
-  --sample "rig.seals.viscous_n_s_per_m=$(u20 1e5)" \
-  --sample "rig.oil.air_fraction=$(u20 0.002)" \
+  "${SAMPLES[@]}" \
   --out "$OUT" "$@" >/dev/null
 end=$(date +%s.%N)
 awk -v s="$start" -v e="$end" 'BEGIN { printf "mc-table.sh: %.0f s wall\n", e - s }' | tee "$OUT/wall.txt"

@@ -161,7 +161,7 @@ SweepAxis parse_sweep_axis(const std::string& text) {
 }
 
 void validate_sweep(const SweepSpec& spec) {
-  const Scenario base = load_scenario(spec.scenario);
+  const Scenario base = load_scenario(spec.scenario, {}, spec.overlays);
   if (spec.seeds < 1) throw ScenarioError("--seeds: expected an integer >= 1");
   if (spec.controllers.empty()) throw ScenarioError("--controllers: expected at least one controller");
   std::set<std::string> seen;
@@ -189,7 +189,7 @@ void validate_sweep(const SweepSpec& spec) {
                                                 [&](const auto& a, const auto& b) { return a[k] < b[k]; });
       for (const double v : {(*lo)[k], (*hi)[k]}) {
         try {
-          (void)load_scenario(spec.scenario, {fmt::format("{}={}", mc.keys[k].key, v)});
+          (void)load_scenario(spec.scenario, {fmt::format("{}={}", mc.keys[k].key, v)}, spec.overlays);
         } catch (const ScenarioError& e) {
           throw ScenarioError(fmt::format("--sample {}: {}: the draw {} is refused: {}", mc.keys[k].key,
                                           mc.keys[k].dist.text(), v, e.what()));
@@ -202,7 +202,7 @@ void validate_sweep(const SweepSpec& spec) {
     // is refused here; a value out of range is left for its row.
     for (const auto& v : axis.values) {
       try {
-        (void)load_scenario(spec.scenario, {axis.key + "=" + v});
+        (void)load_scenario(spec.scenario, {axis.key + "=" + v}, spec.overlays);
       } catch (const UnknownKeyError&) {
         throw;
       } catch (const ScenarioError& e) {
@@ -224,7 +224,7 @@ std::vector<SweepRow> run_sweep(const SweepSpec& spec, unsigned jobs, const Swee
   // The scenario of each run is loaded by the worker that runs it (memory stays bounded by the
   // number of threads, not the size of the grid). A rejected point fills its row with the error,
   // and the row still gets the seed it would have had.
-  const std::uint64_t base_seed = load_scenario(spec.scenario).seed;
+  const std::uint64_t base_seed = load_scenario(spec.scenario, {}, spec.overlays).seed;
   const MonteCarloSpec& mc = spec.monte_carlo;
   const std::vector<std::vector<double>> draws =
       mc.active() ? draw_samples(mc) : std::vector<std::vector<double>>{};  // up front: --jobs changes none
@@ -258,7 +258,7 @@ std::vector<SweepRow> run_sweep(const SweepSpec& spec, unsigned jobs, const Swee
       }
       std::optional<Scenario> loaded;
       try {
-        loaded = load_perturbed_scenario(spec.scenario, overrides, perturbations);
+        loaded = load_perturbed_scenario(spec.scenario, overrides, perturbations, spec.overlays);
         row.seed = loaded->seed + plans[i].seed;
       } catch (const std::exception& e) {  // ScenarioError, or a CSV that cannot be read
         row.seed = base_seed + plans[i].seed;
@@ -300,7 +300,7 @@ std::vector<SweepRow> run_sweep(const SweepSpec& spec, unsigned jobs, const Swee
 std::string sweep_csv(const SweepSpec& spec, const std::vector<SweepRow>& rows) {
   // The metric columns: the union over the controllers, in first-seen order.
   std::vector<std::string> metrics;
-  const Scenario base = load_scenario(spec.scenario);
+  const Scenario base = load_scenario(spec.scenario, {}, spec.overlays);
   for (const auto& c : spec.controllers) {
     for (auto& name : metric_names(base, c)) {
       if (std::find(metrics.begin(), metrics.end(), name) == metrics.end()) metrics.push_back(std::move(name));

@@ -237,6 +237,46 @@ TEST(Sweep, AControllerKeyCrossesOnlyThatControllersRuns) {
   EXPECT_EQ(csv.find("dobapc pid."), std::string::npos);
 }
 
+// --overlay (cats tune's tuned.toml) is merged into every run: the same rows as the overlay's
+// values given as single-valued --set overrides, and other rows than without it.
+TEST(Sweep, AnOverlayIsMergedIntoEveryRun) {
+  const fs::path dir = temp_dir("overlay");
+  fs::create_directories(dir);
+  const fs::path overlay = dir / "tuned.toml";
+  {
+    std::ofstream out(overlay);
+    out << "[pid]\nkp_v_per_m = 618.6\nki_v_per_m_s = 447400.0\nkd_v_s_per_m = 20.65\n";
+  }
+  SweepSpec spec;
+  spec.scenario = kPaper;
+  spec.axes = {parse_sweep_axis("scenario.duration_s=0.3"), parse_sweep_axis("plant.damping_n_m_s=0,1e5")};
+  spec.controllers = {"pid"};
+  SweepSpec overlaid = spec;
+  overlaid.overlays = {overlay};
+  SweepSpec set = spec;
+  for (const char* s : {"pid.kp_v_per_m=618.6", "pid.ki_v_per_m_s=447400.0", "pid.kd_v_s_per_m=20.65"}) {
+    set.axes.push_back(parse_sweep_axis(s));
+  }
+  validate_sweep(overlaid);
+  const auto with = run_sweep(overlaid, 1), given = run_sweep(set, 1), without = run_sweep(spec, 1);
+  ASSERT_EQ(with.size(), 2u);
+  ASSERT_EQ(given.size(), 2u);
+  ASSERT_EQ(without.size(), 2u);
+  for (std::size_t i = 0; i < with.size(); ++i) {
+    ASSERT_TRUE(with[i].complete) << with[i].error;
+    EXPECT_EQ(with[i].metrics, given[i].metrics);
+    EXPECT_NE(with[i].metrics, without[i].metrics);
+  }
+
+  // An overlay with a key that is not the scenario's is refused before anything runs.
+  {
+    std::ofstream out(overlay);
+    out << "[pid]\nkp_volts = 1.0\n";
+  }
+  EXPECT_THROW(validate_sweep(overlaid), ScenarioError);
+  fs::remove_all(dir.parent_path());
+}
+
 double csv_value(const fs::path& file, std::size_t row, const std::string& column) {
   std::ifstream in(file);
   std::string line;

@@ -41,6 +41,9 @@ struct SweepSpec {
   std::size_t seeds = 1;                 // seed = scenario.seed + i, i = 0 … seeds − 1
   std::uint64_t max_runs = kDefaultMaxRuns;
   MonteCarloSpec monte_carlo;  // sampled keys, draws per grid point, their seed, LHS
+  // --overlay files (e.g. cats tune's tuned.toml), merged into every run's scenario in order,
+  // before the swept and sampled values (as load_scenario's overlays).
+  std::vector<std::filesystem::path> overlays;
 };
 
 // Whether swept key "section.key" is crossed with the runs of `controller`: false exactly when
