@@ -378,7 +378,9 @@ struct LmFunctor {
   const std::vector<FitParameter>& parameters;
   std::size_t max_simulations;
   std::size_t simulations = 0;
+  std::size_t window_end = 0;  // the current window's share ends at this many simulations
   bool budget_hit = false;
+  bool window_hit = false;
   std::string first_failure;
   Eigen::VectorXd last_theta, last_f;  // the last evaluation: df() at the point LM just evaluated reuses it
 
@@ -396,6 +398,10 @@ struct LmFunctor {
   bool eval(const Eigen::VectorXd& theta, Eigen::VectorXd& f) {
     if (simulations >= max_simulations || stop_requested() != 0) {
       budget_hit = simulations >= max_simulations;
+      return false;
+    }
+    if (simulations >= window_end) {
+      window_hit = true;
       return false;
     }
     ++simulations;
@@ -479,16 +485,25 @@ FitResult FitProblem::solve() const {
   windows.push_back(all_rows);
   Eigen::LevenbergMarquardtSpace::Status status = Eigen::LevenbergMarquardtSpace::NotStarted;
   std::size_t iterations = 0;
-  for (std::size_t w : windows) {
-    functor.rows = w;
+  // Each window gets an equal share of what is left of the budget (ours): a window whose LM does
+  // not converge in it (a model that cannot fit the log, a parameter the window hardly sees) hands
+  // its point on to the next instead of spending the whole budget; the last window gets the rest.
+  for (std::size_t i = 0; i < windows.size(); ++i) {
+    functor.rows = windows[i];
     functor.last_theta.resize(0);
+    const std::size_t left = functor.max_simulations - std::min(functor.simulations, functor.max_simulations);
+    functor.window_end = functor.simulations + std::max<std::size_t>(1, left / (windows.size() - i));
+    functor.window_hit = false;
+    const Eigen::VectorXd start = theta;
     Eigen::LevenbergMarquardt<LmFunctor> lm(functor);
     lm.parameters.ftol = 1e-14;  // ours: tight, so that a noise-free log is fitted to round-off
     lm.parameters.xtol = 1e-12;
     lm.parameters.maxfev = static_cast<Eigen::Index>(settings_.max_simulations);
     status = lm.minimize(theta);
     iterations += static_cast<std::size_t>(lm.iter);
+    if (!theta.allFinite()) theta = start;
     if (functor.budget_hit || stop_requested() != 0) break;
+    if (functor.window_hit && i + 1 == windows.size()) functor.budget_hit = true;
   }
   out.iterations = iterations;
   out.simulations += functor.simulations;
