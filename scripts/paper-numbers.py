@@ -111,6 +111,22 @@ def overrides(values):
     return out
 
 
+def overlay_toml(values, d):
+    """The set as an overlay of paper-rig.toml: cats run scenarios/paper-rig.toml --overlay best.toml."""
+    sections = {"control": [("mode", '"sampled"')],
+                "integrator": [("method", '"cvode"'), ("rel_tol", "1e-5"), ("abs_tol", "1e-5")]}
+    for o in overrides(values):
+        key, v = o.split("=", 1)
+        section, name = key.rsplit(".", 1)
+        sections.setdefault(section, []).append((name, v if v[:1].isdigit() or v[:1] == "-" else f'"{v}"'))
+    out = [f"# scripts/paper-numbers.py: the closest set found, D = {d:.4g}; "
+           "cats run scenarios/paper-rig.toml --controller dobapc --overlay best.toml"]
+    for section, keys in sections.items():
+        out.append(f"\n[{section}]")
+        out += [f"{k} = {v}" for k, v in keys]
+    return "\n".join(out) + "\n"
+
+
 def evaluate(cats, values, work, continuous=False):
     d = tempfile.mkdtemp(dir=work)
     cmd = [cats, "run", SCENARIO] + (BASE_CONTINUOUS if continuous else BASE)
@@ -199,10 +215,7 @@ def main():
                 [math.nan] * (len(TARGETS) + 1)
             w.writerow([stage, f"{d:.6g}"] + [f"{v:.6g}" for v in vals] + [f"{m:.6g}" for m in ms])
     with open(os.path.join(a.out, "best.toml"), "w") as f:
-        f.write(f"# scripts/paper-numbers.py: the closest set found, D = {best[3]:.4g}; "
-                f"apply with --set (control.mode=sampled)\n")
-        for o in overrides(best[1]):
-            f.write(f"# --set {o}\n")
+        f.write(overlay_toml(best[1], best[3]))
     nom = points[0]
     cont = ("continuous", nominal, continuous, distance(continuous))
     lines = ["| figure | paper | rig, continuous | rig, 1 ms, 1 sample delay, euler | closest set found |",

@@ -38,7 +38,7 @@ SETTING = [
 ]
 # The searched boxes (ours): a decade or more on each side of the scenario's value.
 GAINS = {
-    "pid": ["kp_v_per_m=100:1e5:log", "ki_v_per_m_s=1:1e7:log", "kd_v_s_per_m=0:200"],
+    "pid": ["kp_v_per_m=100:1e6:log", "ki_v_per_m_s=1:1e7:log", "kd_v_s_per_m=0:200"],
     "adrc": ["omega_c_rad_per_s=5:300:log", "omega_o_rad_per_s=50:3000:log", "b0_mps3_per_v=3:300:log",
              "model_spring_rad_per_s=0:300"],
     "dobapc": ["lambda=20:2000:log", "eta1=5:2000:log", "eta2=1:200:log", "alpha=100:2e4:log",
