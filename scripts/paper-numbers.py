@@ -77,13 +77,13 @@ SPACE = [
 SEALS = {"rig.seals.static_n": 1.5e4, "rig.seals.coulomb_n": 1.0e4, "rig.seals.viscous_n_s_per_m": 1.0e5}
 # (metric, target, what the paper says)
 TARGETS = [
-    ("max_abs_error_m", 1.3e-4, "max |e| 0.13 mm (Fig 5a)"),
+    ("max_abs_error_m", 1.3e-4, "max \\|e\\| 0.13 mm (Fig 5a)"),
     ("max_abs_error_after_0p3s_m", 5e-5, "0.05 mm after 0.3 s"),
-    ("max_abs_s_mps", 0.04, "|s| <= 0.04 m/s (Fig 6a)"),
+    ("max_abs_s_mps", 0.04, "\\|s\\| <= 0.04 m/s (Fig 6a)"),
     ("max_abs_s_mps_after_0p3s", 0.01, "0.01 m/s after"),
-    ("max_abs_z3_pa", 1e6, "|x3 - y3| < 10 bar (Fig 6b)"),
+    ("max_abs_z3_pa", 1e6, "\\|x3 - y3\\| < 10 bar (Fig 6b)"),
     ("max_abs_z3_pa_after_0p3s", 5e5, "5 bar after"),
-    ("max_abs_v_tilde_mps", 3e-3, "|v - v_hat| <= 3 mm/s (Fig 7a)"),
+    ("max_abs_v_tilde_mps", 3e-3, "\\|v - v_hat\\| <= 3 mm/s (Fig 7a)"),
     ("b_hat_final_abs", 1100.0, "B_hat about -1100 (Fig 7b)"),
 ]
 
