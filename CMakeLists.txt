@@ -1,5 +1,5 @@
 cmake_minimum_required(VERSION 3.25)
-project(cats VERSION 0.1.0 LANGUAGES CXX
+project(cats VERSION 0.1.0 LANGUAGES C CXX
         DESCRIPTION "Cutterhead anti-torque system: plant models, controllers, scenarios")
 
 option(CATS_BUILD_TESTS "Build the GoogleTest suite" ON)
@@ -48,6 +48,10 @@ function(cats_warnings target)
   endif()
 endfunction()
 
+# The embedded controller library (C99, freestanding; docs/embedded.md): the sampled laws that
+# cats' simulator and an exported controller both run.
+add_subdirectory(embedded)
+
 file(GLOB_RECURSE CATS_SOURCES CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/src/*.cpp)
 add_library(cats ${CATS_SOURCES})
 add_library(cats::cats ALIAS cats)
@@ -75,7 +79,7 @@ else()
   set(CATS_SUNDIALS_KIND shared)
 endif()
 target_link_libraries(cats
-  PUBLIC Eigen3::Eigen Boost::headers
+  PUBLIC Eigen3::Eigen Boost::headers cats::embedded
   PRIVATE ${CATS_FMT} nlohmann_json::nlohmann_json Threads::Threads PkgConfig::NLOPT
           SUNDIALS::cvode_${CATS_SUNDIALS_KIND} SUNDIALS::nvecserial_${CATS_SUNDIALS_KIND}
           SUNDIALS::sunlinsoldense_${CATS_SUNDIALS_KIND} SUNDIALS::sunmatrixdense_${CATS_SUNDIALS_KIND})
@@ -128,11 +132,12 @@ if(CATS_BUILD_FUZZ)
   add_subdirectory(tests/fuzz)
 endif()
 
-install(TARGETS cats EXPORT catsTargets
+install(TARGETS cats cats_embedded EXPORT catsTargets
   ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR}
   LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR}
   INCLUDES DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})
 install(DIRECTORY include/cats DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})
+install(DIRECTORY embedded/include/cats_embedded DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})
 install(EXPORT catsTargets NAMESPACE cats:: DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/cats)
 configure_package_config_file(cmake/catsConfig.cmake.in
   ${PROJECT_BINARY_DIR}/catsConfig.cmake

@@ -3,7 +3,8 @@
 # library, command, tests, examples and benchmarks).
 # Usage: bash scripts/setup.sh [BUILD_DIR | --packages-only]
 # clang and libclang-rt-14-dev (libFuzzer, ASan and UBSan runtimes) are for the sanitizer and fuzz
-# job of scripts/test.sh; python3-scipy, linux-perf, valgrind and time for bench/ (vs-scipy, targets.sh).
+# job of scripts/test.sh; python3-scipy, linux-perf, valgrind and time for bench/ (vs-scipy, targets.sh);
+# gcc-arm-none-eabi for the Cortex-M/R compile of cats_embedded (tests/embedded, bench/embedded.sh).
 set -euo pipefail
 cd "$(dirname "$0")/.."
 BUILD_DIR="${1:-build}"
@@ -12,7 +13,7 @@ PACKAGES=(build-essential cmake pkg-config
           libeigen3-dev libboost-dev libtomlplusplus-dev libcli11-dev libfmt-dev nlohmann-json3-dev
           libgtest-dev libgmock-dev libbenchmark-dev gnuplot-nox libsundials-dev libnlopt-cxx-dev
           clang libclang-rt-14-dev
-          python3-numpy python3-scipy linux-perf valgrind time)
+          python3-numpy python3-scipy linux-perf valgrind time gcc-arm-none-eabi)
 
 missing=()
 for p in "${PACKAGES[@]}"; do

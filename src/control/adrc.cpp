@@ -1,12 +1,14 @@
 #include "cats/control/adrc.hpp"
 
+#include <cassert>
 #include <cmath>
+#include <limits>
 #include <stdexcept>
 
-#include <Eigen/LU>
 #include <fmt/format.h>
 
 #include "cats/scenario/scenario.hpp"
+#include "embedded_bridge.hpp"
 
 namespace cats {
 namespace {
@@ -21,6 +23,8 @@ AdrcParams parse_adrc(SectionReader& sec, const ControllerContext& context) {
   p.model_spring_rad_per_s = sec.number("model_spring_rad_per_s", p.model_spring_rad_per_s, Range::non_negative(1e7),
                                         {"ω_m, hydraulic spring in the ESO's model (0: Gao's LADRC)"});
   p.discretisation = sec.enumeration("discretisation", p.discretisation, adrc_discretisation_names(), {"sampled mode's ESO"});
+  p.precision = sec.enumeration("precision", p.precision, precision_names(),
+                                {"sampled mode's scalar type: float runs the law as a single-precision FPU would"});
   p.initial_position_m = sc.initial.x_m;
   if (const auto problems = p.validate(validation_context(sc.sim)); !problems.empty()) sec.fail(problems);
   return p;
@@ -29,6 +33,78 @@ AdrcParams parse_adrc(SectionReader& sec, const ControllerContext& context) {
 bool positive_finite(double v) noexcept { return std::isfinite(v) && v > 0.0; }
 
 std::string number(double v) { return fmt::format("{}", v); }
+
+// cats_embedded's ADRC for these parameters, sampled every period_s, limited to ±limit_v.
+template <class R>
+typename embedded::Api<R>::Adrc embedded_adrc(const AdrcParams& p, double period_s, double limit_v) noexcept {
+  using A = embedded::Api<R>;
+  typename A::AdrcParams q{};
+  A::adrc_defaults(&q);
+  q.omega_c_rad_per_s = static_cast<R>(p.omega_c_rad_per_s);
+  q.omega_o_rad_per_s = static_cast<R>(p.omega_o_rad_per_s);
+  q.b0_mps3_per_v = static_cast<R>(p.b0_mps3_per_v);
+  q.model_spring_rad_per_s = static_cast<R>(p.model_spring_rad_per_s);
+  q.initial_position_m = static_cast<R>(p.initial_position_m);
+  q.discretisation = p.discretisation == AdrcDiscretisation::euler ? CATS_ADRC_EULER : CATS_ADRC_ZOH;
+  q.sample_period_s = static_cast<R>(period_s);
+  q.command_limit_v = static_cast<R>(limit_v);
+  q.range = embedded::unlimited_range<R>();
+  typename A::Adrc c{};
+  if (A::adrc_init(&c, &q, nullptr) != CATS_OK) {
+    assert(false && "cats_adrc_init rejected validated parameters");
+    c.p.b0_mps3_per_v = static_cast<R>(embedded::kNaN);
+  }
+  return c;
+}
+
+template <class R>
+typename embedded::Api<R>::AdrcMemory adrc_memory(std::span<const double> xc) noexcept {
+  return {{static_cast<R>(xc[0]), static_cast<R>(xc[1]), static_cast<R>(xc[2]), static_cast<R>(xc[3])}};
+}
+
+template <class R>
+void store(const typename embedded::Api<R>::AdrcMemory& m, std::span<double> xc) noexcept {
+  for (std::size_t i = 0; i < 4; ++i) xc[i] = static_cast<double>(m.z[i]);
+}
+
+constexpr double kNoLimit = std::numeric_limits<double>::infinity();
+// The command reads no period: any valid one builds the law the continuous command() uses.
+constexpr double kAnyPeriod = 1e-6;
+
+template <class R>
+double sampled_adrc_command(const AdrcParams& p, std::span<const double> xc, const Reference& r, double period_s) noexcept {
+  using A = embedded::Api<R>;
+  const auto c = embedded_adrc<R>(p, period_s, kNoLimit);
+  const auto m = adrc_memory<R>(xc);
+  const auto rr = embedded::reference<R>(r);
+  return static_cast<double>(A::adrc_command(&c, &m, &rr));
+}
+
+template <class R>
+void sampled_adrc_advance(const AdrcParams& p, std::span<double> xc, const Measurement& y, double u_applied_v,
+                          double period_s) noexcept {
+  using A = embedded::Api<R>;
+  const auto c = embedded_adrc<R>(p, period_s, kNoLimit);
+  const auto m = adrc_memory<R>(xc);
+  const auto ym = embedded::measurement<R>(y);
+  typename A::AdrcMemory next{};
+  A::adrc_advance(&c, &m, &ym, static_cast<R>(u_applied_v), &next);
+  store<R>(next, xc);
+}
+
+template <class R>
+double sampled_adrc_update(const AdrcParams& p, std::span<const double> xc, const Measurement& y, const Reference& r,
+                           double limit_v, double period_s, std::span<double> xc_next) noexcept {
+  using A = embedded::Api<R>;
+  const auto c = embedded_adrc<R>(p, period_s, limit_v);
+  const auto m = adrc_memory<R>(xc);
+  const auto ym = embedded::measurement<R>(y);
+  const auto rr = embedded::reference<R>(r);
+  typename A::AdrcMemory next{};
+  const R u = A::adrc_update(&c, &m, &ym, &rr, &next);
+  store<R>(next, xc_next);
+  return static_cast<double>(u);
+}
 
 }  // namespace
 
@@ -76,6 +152,9 @@ std::vector<ParamProblem> AdrcParams::validate() const {
 
 std::vector<ParamProblem> AdrcParams::validate(const ValidationContext& loop) const {
   std::vector<ParamProblem> out = validate();
+  if (precision == Precision::single_precision && !loop.sampled) {
+    out.push_back({"precision", "\"double\" in continuous mode (float is the sampled law's scalar type)", "float"});
+  }
   if (!loop.sampled) return out;
   const double sample_period_s = loop.sample_period_s;
   if (!positive_finite(sample_period_s)) {
@@ -93,8 +172,13 @@ std::vector<ParamProblem> AdrcParams::validate(const ValidationContext& loop) co
 
 Adrc::Adrc(AdrcParams params, const ValidationContext& loop) : Adrc(params) { throw_if_invalid("adrc", p_.validate(loop)); }
 
-Adrc::Adrc(AdrcParams params) : p_(params) {
+Adrc::Adrc(AdrcParams params) : p_(params), law_{} {
   throw_if_invalid("adrc", p_.validate());
+  {
+    AdrcParams zoh = p_;  // the command is the same for both ESOs; zoh takes any period
+    zoh.discretisation = AdrcDiscretisation::zoh;
+    law_ = embedded_adrc<double>(zoh, kAnyPeriod, kNoLimit);
+  }
   const double wo = p_.omega_o_rad_per_s, wc = p_.omega_c_rad_per_s;
   const double w2 = p_.model_spring_rad_per_s * p_.model_spring_rad_per_s;
   a_.setZero();
@@ -123,8 +207,22 @@ void Adrc::state_scale(std::span<double> scale) const noexcept {
 }
 
 double Adrc::command(std::span<const double> xc, const Measurement& /*y*/, const Reference& r) const noexcept {
-  const double u0 = r.j_mps3 + k_[2] * (r.a_mps2 - xc[2]) + k_[1] * (r.v_mps - xc[1]) + k_[0] * (r.x_m - xc[0]);
-  return (u0 - xc[3] + spring2() * xc[1]) / p_.b0_mps3_per_v;
+  const cats_adrc_memory_d m = adrc_memory<double>(xc);
+  const cats_reference_d rr = embedded::reference<double>(r);
+  return cats_adrc_command_d(&law_, &m, &rr);
+}
+
+double Adrc::sampled_command(std::span<const double> xc, const Measurement& /*y*/, const Reference& r,
+                             double period_s) const noexcept {
+  return p_.precision == Precision::single_precision ? sampled_adrc_command<float>(p_, xc, r, period_s)
+                                                     : sampled_adrc_command<double>(p_, xc, r, period_s);
+}
+
+double Adrc::sampled_command_and_advance(std::span<const double> xc, const Measurement& y, const Reference& r,
+                                         double limit_v, double period_s, std::span<double> xc_next) const noexcept {
+  return p_.precision == Precision::single_precision
+             ? sampled_adrc_update<float>(p_, xc, y, r, limit_v, period_s, xc_next)
+             : sampled_adrc_update<double>(p_, xc, y, r, limit_v, period_s, xc_next);
 }
 
 void Adrc::derivative(std::span<const double> xc, const Measurement& y, const Reference& /*r*/,
@@ -136,84 +234,34 @@ void Adrc::derivative(std::span<const double> xc, const Measurement& y, const Re
   dxc[3] = l_[3] * innovation;
 }
 
-Adrc::Mat4 Adrc::scaled_transition(double period_s) const noexcept {
-  // x = ω_m·Ts; f1 = sin x/x, f2 = (1 − cos x)/x², f3 = (x − sin x)/x³ (series below 0.1, where
-  // f3's direct form loses digits; the series' remainder is below 1e-19 there).
-  const double x = p_.model_spring_rad_per_s * period_s;
-  const double x2 = x * x;
-  double f1, f2, f3;
-  if (x < 0.1) {
-    f1 = 1.0 - x2 / 6.0 * (1.0 - x2 / 20.0 * (1.0 - x2 / 42.0 * (1.0 - x2 / 72.0)));
-    f2 = 0.5 - x2 / 24.0 * (1.0 - x2 / 30.0 * (1.0 - x2 / 56.0 * (1.0 - x2 / 90.0)));
-    f3 = 1.0 / 6.0 - x2 / 120.0 * (1.0 - x2 / 42.0 * (1.0 - x2 / 72.0 * (1.0 - x2 / 110.0)));
-  } else {
-    const double h = std::sin(0.5 * x);
-    f1 = std::sin(x) / x;
-    f2 = 2.0 * h * h / x2;
-    f3 = (x - std::sin(x)) / (x2 * x);
-  }
-  const double c = std::cos(x);
-  Mat4 phi;
-  phi << 1.0, f1, f2, f3,      //
-      0.0, c, f1, f2,          //
-      0.0, -x * x * f1, c, f1,  // −x·sin x
-      0.0, 0.0, 0.0, 1.0;
-  return phi;
-}
-
 Adrc::Mat4 Adrc::zoh_transition(double period_s) const noexcept {
-  // Φ_ij = Ts^{j−i}·Φ̃_ij
-  Mat4 phi = scaled_transition(period_s);
+  // Φ_ij = Ts^{j−i}·Φ̃_ij, Φ̃ from the embedded init
+  AdrcParams zoh = p_;
+  zoh.discretisation = AdrcDiscretisation::zoh;
+  const cats_adrc_d c = embedded_adrc<double>(zoh, period_s, kNoLimit);
+  Mat4 phi;
   for (int i = 0; i < 4; ++i) {
-    for (int j = 0; j < 4; ++j) phi(i, j) *= std::pow(period_s, j - i);
+    for (int j = 0; j < 4; ++j) phi(i, j) = c.phi[i][j] * std::pow(period_s, j - i);
   }
   return phi;
-}
-
-Adrc::Vec4 Adrc::scaled_gain(const Mat4& phi, double period_s) const noexcept {
-  // Ackermann in the scaled coordinates (adrc.hpp): L̃ = (Φ̃ − βI)⁴·Õ⁻¹e4, Õ = [C; CΦ̃; CΦ̃²; CΦ̃³].
-  Mat4 o;
-  Eigen::RowVector4d row = observer_c();
-  for (int i = 0; i < 4; ++i) {
-    o.row(i) = row;
-    row = row * phi;
-  }
-  const double beta = std::exp(-p_.omega_o_rad_per_s * period_s);
-  const Mat4 m = phi - beta * Mat4::Identity();
-  Vec4 l = o.inverse() * Vec4(0.0, 0.0, 0.0, 1.0);
-  for (int i = 0; i < 4; ++i) l = m * l;
-  return l;
 }
 
 Adrc::Vec4 Adrc::zoh_gain(double period_s) const noexcept {
-  Vec4 l = scaled_gain(scaled_transition(period_s), period_s);
-  double scale = 1.0;
-  for (int i = 1; i < 4; ++i) {
-    scale *= period_s;
-    l[i] /= scale;  // L_d = D⁻¹·L̃
-  }
+  AdrcParams zoh = p_;
+  zoh.discretisation = AdrcDiscretisation::zoh;
+  const cats_adrc_d c = embedded_adrc<double>(zoh, period_s, kNoLimit);
+  Vec4 l;
+  for (int i = 0; i < 4; ++i) l[i] = c.gain[i] / c.d[i];  // L_d = D⁻¹·L̃
   return l;
 }
 
-void Adrc::advance(std::span<double> xc, const Measurement& y, const Reference& r, double u_applied_v,
+void Adrc::advance(std::span<double> xc, const Measurement& y, const Reference& /*r*/, double u_applied_v,
                    double period_s) const noexcept {
-  if (p_.discretisation == AdrcDiscretisation::euler) {
-    Controller::advance(xc, y, r, u_applied_v, period_s);
-    return;
+  if (p_.precision == Precision::single_precision) {
+    sampled_adrc_advance<float>(p_, xc, y, u_applied_v, period_s);
+  } else {
+    sampled_adrc_advance<double>(p_, xc, y, u_applied_v, period_s);
   }
-  // In the scaled coordinates z̃ = D·z, D = diag(1, Ts, Ts², Ts³):
-  //   z̃_{k+1} = Φ̃ (z̃_k + w e4) − w e4 + L̃ (y_k − z1_k),   w = b0·Ts³·u_k
-  // (u enters ż3 beside z4, so Γ·u is Φ's last column less its 1, times b0·u).
-  const double t = period_s;
-  const Mat4 phi = scaled_transition(t);
-  const Vec4 gain = scaled_gain(phi, t);
-  const Vec4 d(1.0, t, t * t, t * t * t);
-  const double w = p_.b0_mps3_per_v * d[3] * u_applied_v;
-  Vec4 z(xc[0], d[1] * xc[1], d[2] * xc[2], d[3] * xc[3] + w);
-  const double innovation = y.x_m - xc[0];
-  Vec4 next = phi * z + gain * innovation;
-  next[3] -= w;
-  for (int i = 0; i < 4; ++i) xc[i] = next[i] / d[i];
 }
 
 void Adrc::signals(std::span<const double> xc, const Measurement& y, const Reference& /*r*/,

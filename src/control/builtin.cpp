@@ -4,6 +4,15 @@
 #include "cats/control/dobapc.hpp"
 #include "cats/control/pid.hpp"
 
+namespace cats {
+
+const NameTable<Precision>& precision_names() {
+  static const NameTable<Precision> t = {{"double", Precision::double_precision}, {"float", Precision::single_precision}};
+  return t;
+}
+
+}  // namespace cats
+
 namespace cats::detail {
 
 std::vector<ControllerEntry> builtin_controllers() {

@@ -1,12 +1,14 @@
 #include "cats/control/dobapc.hpp"
 
 #include <algorithm>
+#include <cassert>
 #include <cmath>
 #include <limits>
 
 #include <fmt/format.h>
 
 #include "cats/scenario/scenario.hpp"
+#include "embedded_bridge.hpp"
 
 namespace cats {
 namespace {
@@ -54,6 +56,8 @@ DobapcParams parse_dobapc(SectionReader& dob, const ControllerContext& context) 
                                    {"ẋ2 in ẏ3: the observer's, or 0"});
   d.discretisation = dob.enumeration("discretisation", d.discretisation, dobapc_discretisation_names(),
                                      {"sampled mode's update (dobapc.hpp)"});
+  d.precision = dob.enumeration("precision", d.precision, precision_names(),
+                                {"sampled mode's scalar type: float runs the law as a single-precision FPU would"});
   d.min_valve_pressure_drop_pa =
       dob.number("min_valve_pressure_drop_pa", d.min_valve_pressure_drop_pa, kPressureDrop, {"R >= √(this drop)"});
   // The controller's nominal model: the plant's parameters unless [dobapc.model] says otherwise.
@@ -62,6 +66,102 @@ DobapcParams parse_dobapc(SectionReader& dob, const ControllerContext& context) 
   model->finish();
   if (const auto problems = d.validate(); !problems.empty()) dob.fail(problems);
   return d;
+}
+
+// cats_embedded's dobapc for these parameters, sampled every period_s, limited to ±limit_v.
+template <class R>
+typename embedded::Api<R>::Dobapc embedded_dobapc(const DobapcParams& p, double period_s, double limit_v) noexcept {
+  using A = embedded::Api<R>;
+  constexpr double inf = std::numeric_limits<double>::infinity();
+  const auto real = [](double v) { return static_cast<R>(v); };
+  typename A::DobapcParams q{};
+  A::dobapc_defaults(&q);
+  q.beta1 = real(p.beta1);
+  q.beta2 = real(p.beta2);
+  q.beta3 = real(p.beta3);
+  q.beta4 = real(p.beta4);
+  q.eta1 = real(p.eta1);
+  q.eta2 = real(p.eta2);
+  q.alpha = real(p.alpha);
+  q.lambda = real(p.lambda);
+  q.t_hat0_nm = real(p.t_hat0_nm);
+  q.b_hat0_n_m_s = real(p.b_hat0_n_m_s);
+  const double bound = default_torque_bound_nm(p.model);
+  q.t_min_nm = real(p.t_min_nm.value_or(-bound));
+  q.t_max_nm = real(p.t_max_nm.value_or(bound));
+  q.b_bounded = p.b_min_n_m_s || p.b_max_n_m_s ? 1 : 0;
+  q.b_min_n_m_s = real(p.b_min_n_m_s.value_or(-inf));
+  q.b_max_n_m_s = real(p.b_max_n_m_s.value_or(inf));
+  q.t_hat_rate_limit_nm_per_s = real(p.t_hat_rate_limit_nm_per_s.value_or(0.0));
+  q.b_hat_rate_limit_n_m_s_per_s = real(p.b_hat_rate_limit_n_m_s_per_s.value_or(0.0));
+  q.min_valve_pressure_drop_pa = real(p.min_valve_pressure_drop_pa);
+  q.acceleration = p.acceleration == AccelerationSource::none ? CATS_ACCELERATION_NONE : CATS_ACCELERATION_OBSERVER;
+  q.discretisation = p.discretisation == DobapcDiscretisation::zoh ? CATS_DOBAPC_ZOH : CATS_DOBAPC_EULER;
+  const ReducedParams& m = p.model;
+  q.model = {real(m.inertia_kg_m2), real(m.piston_area_m2), real(m.initial_volume_m3), real(m.lever_arm_m),
+             real(m.supply_pressure_pa), real(m.tank_pressure_pa), real(m.passive_pressure_pa),
+             real(m.valve_gain_m3_per_s_v_sqrt_pa), real(m.bulk_modulus_pa), real(m.leakage_m3_per_s_pa)};
+  q.sample_period_s = real(period_s);
+  q.command_limit_v = real(limit_v);
+  q.range = embedded::unlimited_range<R>();
+  typename A::Dobapc c{};
+  if (A::dobapc_init(&c, &q, nullptr) != CATS_OK) {
+    assert(false && "cats_dobapc_init rejected validated parameters");
+    c.p.model.valve_gain_m3_per_s_v_sqrt_pa = static_cast<R>(embedded::kNaN);
+  }
+  return c;
+}
+
+template <class R>
+typename embedded::Api<R>::DobapcMemory dobapc_memory(std::span<const double> xc) noexcept {
+  return {static_cast<R>(xc[0]), static_cast<R>(xc[1]), static_cast<R>(xc[2])};
+}
+
+template <class R>
+void store(const typename embedded::Api<R>::DobapcMemory& m, std::span<double> xc) noexcept {
+  xc[0] = static_cast<double>(m.v_hat_mps);
+  xc[1] = static_cast<double>(m.t_hat_nm);
+  xc[2] = static_cast<double>(m.b_hat_n_m_s);
+}
+
+constexpr double kNoLimit = std::numeric_limits<double>::infinity();
+
+template <class R>
+double sampled_dobapc_command(const DobapcParams& p, std::span<const double> xc, const Measurement& y,
+                              const Reference& r, double period_s) noexcept {
+  using A = embedded::Api<R>;
+  const auto c = embedded_dobapc<R>(p, period_s, kNoLimit);
+  const auto m = dobapc_memory<R>(xc);
+  const auto ym = embedded::measurement<R>(y);
+  const auto rr = embedded::reference<R>(r);
+  return static_cast<double>(A::dobapc_command(&c, &m, &ym, &rr));
+}
+
+template <class R>
+void sampled_dobapc_advance(const DobapcParams& p, std::span<double> xc, const Measurement& y, const Reference& r,
+                            double period_s) noexcept {
+  using A = embedded::Api<R>;
+  const auto c = embedded_dobapc<R>(p, period_s, kNoLimit);
+  const auto m = dobapc_memory<R>(xc);
+  const auto ym = embedded::measurement<R>(y);
+  const auto rr = embedded::reference<R>(r);
+  typename A::DobapcMemory next{};
+  A::dobapc_advance(&c, &m, &ym, &rr, &next);
+  store<R>(next, xc);
+}
+
+template <class R>
+double sampled_dobapc_update(const DobapcParams& p, std::span<const double> xc, const Measurement& y,
+                             const Reference& r, double limit_v, double period_s, std::span<double> xc_next) noexcept {
+  using A = embedded::Api<R>;
+  const auto c = embedded_dobapc<R>(p, period_s, limit_v);
+  const auto m = dobapc_memory<R>(xc);
+  const auto ym = embedded::measurement<R>(y);
+  const auto rr = embedded::reference<R>(r);
+  typename A::DobapcMemory next{};
+  const R u = A::dobapc_update(&c, &m, &ym, &rr, &next);
+  store<R>(next, xc_next);
+  return static_cast<double>(u);
 }
 
 }  // namespace
@@ -119,12 +219,21 @@ ControllerEntry dobapc_registry_entry() {
       parse_dobapc, [](const DobapcParams& p, const Scenario&) { return std::make_unique<Dobapc>(p); }, true);
 }
 
+std::vector<ParamProblem> Dobapc::validate(const ValidationContext& loop) const {
+  std::vector<ParamProblem> out;
+  if (p_.precision == Precision::single_precision && !loop.sampled) {
+    out.push_back({"precision", "\"double\" in continuous mode (float is the sampled law's scalar type)", "float"});
+  }
+  return out;
+}
+
 double default_torque_bound_nm(const ReducedParams& m) noexcept {
   return 2.0 * m.piston_area_m2 * m.lever_arm_m * (m.supply_pressure_pa - m.passive_pressure_pa);
 }
 
-Dobapc::Dobapc(DobapcParams params) : p_(std::move(params)) {
+Dobapc::Dobapc(DobapcParams params) : p_(std::move(params)), law_{} {
   throw_if_invalid("dobapc", p_.validate());
+  law_ = embedded_dobapc<double>(p_, 1.0, kNoLimit);  // any period: terms() give their own gain ratio
   const double bound = default_torque_bound_nm(p_.model);
   constexpr double inf = std::numeric_limits<double>::infinity();
   t_min_ = p_.t_min_nm.value_or(-bound);
@@ -136,9 +245,8 @@ Dobapc::Dobapc(DobapcParams params) : p_(std::move(params)) {
 }
 
 double Dobapc::observer_gain_ratio(double period_s) const noexcept {
-  const double alpha_ts = p_.alpha * period_s;
-  if (p_.discretisation == DobapcDiscretisation::zoh && alpha_ts > 0.0) return -std::expm1(-alpha_ts) / alpha_ts;
-  return 1.0;
+  if (!(period_s > 0.0)) return 1.0;
+  return embedded_dobapc<double>(p_, period_s, kNoLimit).gain_ratio;
 }
 
 void Dobapc::initial_state(std::span<double> xc) const noexcept {
@@ -160,62 +268,15 @@ Dobapc::Terms Dobapc::terms(std::span<const double> xc, const Measurement& y, co
 
 Dobapc::Terms Dobapc::terms_with_acceleration(std::span<const double> xc, const Measurement& y, const Reference& r,
                                               double x2_dot_given, double rho) const noexcept {
-  const ReducedParams& m = p_.model;
-  const double J = m.inertia_kg_m2;
-  const double A = m.piston_area_m2;
-  const double L = m.lever_arm_m;
-  const double a = 2.0 * A * L * L / J;
-  const double x1 = y.x_m, x2 = y.v_mps, x3 = y.p1_pa, p2 = y.p2_pa;
-  const double x2_hat = xc[0], t_hat = xc[1], b_hat = xc[2];
-  Terms k{};
-
-  // eq. (9): observer of x2, and its own estimate of the acceleration ẋ2.
-  k.x2_tilde = x2 - x2_hat;
-  // rho = 1 but for zoh sampling, where α_d = rho·α (dobapc.hpp).
-  k.x2_hat_dot = a * (x3 - p2) - L / J * t_hat - x2 / J * b_hat + rho * p_.alpha * k.x2_tilde;
-
-  // eq. (15), general reference.
-  k.e = x1 - r.x_m;
-  k.e_dot = x2 - r.v_mps;
-  k.s = k.e_dot + p_.lambda * k.e;
-
-  // eq. (21) correctors and eq. (11) adaptation, with the projection eq. (12) on T̂.
-  const double gamma1 = -L * k.s * p_.beta1 / (p_.beta3 * J);
-  const double gamma2 = -x2 * k.s * p_.beta2 / (p_.beta3 * J);
-  double t_rate = -p_.beta1 * L / J * rho * k.x2_tilde + gamma1;
-  if ((t_hat >= t_max_ && t_rate > 0.0) || (t_hat <= t_min_ && t_rate < 0.0)) t_rate = 0.0;
-  double b_rate = -p_.beta2 * x2 / J * rho * k.x2_tilde + gamma2;
-  if ((b_hat >= b_max_ && b_rate > 0.0) || (b_hat <= b_min_ && b_rate < 0.0)) b_rate = 0.0;
-  // The optional rate limits (docs/safety.md); with none set, ±∞ leaves the rates as they are.
-  k.t_hat_dot = std::clamp(t_rate, -t_rate_max_, t_rate_max_);
-  k.b_hat_dot = std::clamp(b_rate, -b_rate_max_, b_rate_max_);
-
-  // eq. (17): virtual pressure command y3 and the inner-loop error z3.
-  k.y3 = p2 + (L / J * t_hat + x2 / J * b_hat + r.a_mps2 - p_.lambda * k.e_dot - p_.eta1 * k.s) / a;
-  k.z3 = x3 - k.y3;
-
-  // ẏ3, needed by eq. (24). It contains the acceleration ẋ2, which no sensor gives. We use the
-  // observer's estimate (the right-hand side of eq. 9) rather than differentiating the measured
-  // velocity: the estimate is noise-free, has no filter lag, and carries the T̂ and B̂ that the
-  // adaptation has learned. A differentiated signal would add a lag inside the fastest loop,
-  // and a true-model acceleration would need T and B, which the controller cannot know.
-  // (x2_dot_given is NaN unless an oracle supplies the true acceleration.)
-  double x2_dot = k.x2_hat_dot;
-  if (p_.acceleration == AccelerationSource::none) x2_dot = 0.0;
-  if (!std::isnan(x2_dot_given)) x2_dot = x2_dot_given;
-  k.s_dot = x2_dot - r.a_mps2 + p_.lambda * k.e_dot;
-  k.y3_dot = (L / J * k.t_hat_dot + x2_dot / J * b_hat + x2 / J * k.b_hat_dot + r.j_mps3 -
-              p_.lambda * (x2_dot - r.a_mps2) - p_.eta1 * k.s_dot) /
-             a;
-
-  // eq. (24) with Remark 2.
-  const double h = (m.initial_volume_m3 + A * x1) / m.bulk_modulus_pa;
-  k.u_x = A * x2 + m.leakage_m3_per_s_pa * x3 +
-          h * (k.y3_dot - p_.eta2 * k.z3 - p_.beta4 / p_.beta3 * a * k.s);
-  const double drop = k.u_x >= 0.0 ? m.supply_pressure_pa - x3 : x3 - m.tank_pressure_pa;
-  k.r_sqrt_pa = std::sqrt(std::max(drop, p_.min_valve_pressure_drop_pa));
-  k.u_v = 2.0 * k.u_x / (m.valve_gain_m3_per_s_v_sqrt_pa * k.r_sqrt_pa);
-  return k;
+  // eqs. (9)–(24) are cats_dobapc_evaluate_d (embedded/src/dobapc.inc); x2_dot_given is NaN
+  // unless an oracle supplies the true acceleration.
+  const cats_dobapc_memory_d m = dobapc_memory<double>(xc);
+  const cats_measurement_d ym = embedded::measurement<double>(y);
+  const cats_reference_d rr = embedded::reference<double>(r);
+  cats_dobapc_terms_d k{};
+  cats_dobapc_evaluate_d(&law_, &m, &ym, &rr, rho, std::isnan(x2_dot_given) ? nullptr : &x2_dot_given, &k);
+  return {k.x2_tilde, k.x2_hat_dot, k.t_hat_dot, k.b_hat_dot, k.e, k.e_dot, k.s, k.s_dot,
+          k.y3, k.y3_dot, k.z3, k.u_x, k.r_sqrt_pa, k.u_v};
 }
 
 double Dobapc::command(std::span<const double> xc, const Measurement& y, const Reference& r) const noexcept {
@@ -241,31 +302,24 @@ double Dobapc::limited_command_and_derivative(std::span<const double> xc, const 
 
 double Dobapc::sampled_command(std::span<const double> xc, const Measurement& y, const Reference& r,
                                double period_s) const noexcept {
-  return terms(xc, y, r, observer_gain_ratio(period_s)).u_v;
+  return p_.precision == Precision::single_precision ? sampled_dobapc_command<float>(p_, xc, y, r, period_s)
+                                                     : sampled_dobapc_command<double>(p_, xc, y, r, period_s);
 }
 
 void Dobapc::advance(std::span<double> xc, const Measurement& y, const Reference& r, double /*u_applied_v*/,
                      double period_s) const noexcept {
-  const double x_old[3] = {xc[0], xc[1], xc[2]};
-  euler_step(x_old, terms(xc, y, r, observer_gain_ratio(period_s)), period_s, xc);
+  if (p_.precision == Precision::single_precision) {
+    sampled_dobapc_advance<float>(p_, xc, y, r, period_s);
+  } else {
+    sampled_dobapc_advance<double>(p_, xc, y, r, period_s);
+  }
 }
 
 double Dobapc::sampled_command_and_advance(std::span<const double> xc, const Measurement& y, const Reference& r,
                                            double limit_v, double period_s, std::span<double> xc_next) const noexcept {
-  const Terms k = terms(xc, y, r, observer_gain_ratio(period_s));
-  euler_step(xc, k, period_s, xc_next);
-  return limit_command(k.u_v, limit_v);
-}
-
-void Dobapc::euler_step(std::span<const double> xc, const Terms& k, double period_s, std::span<double> xc_next) const noexcept {
-  // Forward Euler on the rates, with α_d for zoh (dobapc.hpp).
-  xc_next[0] = xc[0] + period_s * k.x2_hat_dot;
-  xc_next[1] = xc[1] + period_s * k.t_hat_dot;
-  xc_next[2] = xc[2] + period_s * k.b_hat_dot;
-  // eq. (12) after a discrete step: clamp into the bounds. An update that is not a number (the
-  // observer has already diverged, which the simulator reports) keeps the previous, bounded value.
-  xc_next[1] = std::isnan(xc_next[1]) ? xc[1] : std::clamp(xc_next[1], t_min_, t_max_);
-  xc_next[2] = std::isnan(xc_next[2]) ? xc[2] : std::clamp(xc_next[2], b_min_, b_max_);
+  return p_.precision == Precision::single_precision
+             ? sampled_dobapc_update<float>(p_, xc, y, r, limit_v, period_s, xc_next)
+             : sampled_dobapc_update<double>(p_, xc, y, r, limit_v, period_s, xc_next);
 }
 
 void Dobapc::signals(std::span<const double> xc, const Measurement& y, const Reference& r,

@@ -2,10 +2,12 @@
 
 #include <cassert>
 #include <cmath>
+#include <limits>
 
 #include <fmt/format.h>
 
 #include "cats/scenario/scenario.hpp"
+#include "embedded_bridge.hpp"
 
 namespace cats {
 namespace {
@@ -30,6 +32,8 @@ PidParams parse_pid(SectionReader& pid, const ControllerContext& context) {
                                         {"the velocity sensor, or s/(τs + 1) of the displacement"});
   p.derivative_filter_time_constant_s = pid.number("derivative_filter_time_constant_s", p.derivative_filter_time_constant_s,
                                                    kTau, {"τ of the differentiator", "s"});
+  p.precision = pid.enumeration("precision", p.precision, precision_names(),
+                                {"sampled mode's scalar type: float runs the law as a single-precision FPU would"});
   p.initial_position_m = sc.initial.x_m;
   if (const auto problems = p.validate(validation_context(sc.sim)); !problems.empty()) pid.fail(problems);
   return p;
@@ -43,6 +47,88 @@ double current_sample_weight(PidDiscretisation d) noexcept {
     case PidDiscretisation::euler: break;
   }
   return 0.0;
+}
+
+// cats_embedded's PID for these parameters, sampled every period_s, limited to ±limit_v.
+template <class R>
+typename embedded::Api<R>::Pid embedded_pid(const PidParams& p, double period_s, double limit_v) noexcept {
+  using A = embedded::Api<R>;
+  typename A::PidParams q{};
+  A::pid_defaults(&q);
+  q.kp_v_per_m = static_cast<R>(p.kp_v_per_m);
+  q.ki_v_per_m_s = static_cast<R>(p.ki_v_per_m_s);
+  q.kd_v_s_per_m = static_cast<R>(p.kd_v_s_per_m);
+  q.anti_windup = p.anti_windup ? 1 : 0;
+  switch (p.discretisation) {
+    case PidDiscretisation::euler: q.discretisation = CATS_PID_EULER; break;
+    case PidDiscretisation::backward_euler: q.discretisation = CATS_PID_BACKWARD_EULER; break;
+    case PidDiscretisation::tustin: q.discretisation = CATS_PID_TUSTIN; break;
+  }
+  q.derivative_source = p.derivative_source == DerivativeSource::filtered_difference ? CATS_DERIVATIVE_FILTERED_DIFFERENCE
+                                                                                      : CATS_DERIVATIVE_MEASURED;
+  q.derivative_filter_time_constant_s = static_cast<R>(p.derivative_filter_time_constant_s);
+  q.initial_position_m = static_cast<R>(p.initial_position_m);
+  q.sample_period_s = static_cast<R>(period_s);
+  q.command_limit_v = static_cast<R>(limit_v);
+  q.range = embedded::unlimited_range<R>();
+  typename A::Pid c{};
+  if (A::pid_init(&c, &q, nullptr) != CATS_OK) {
+    assert(false && "cats_pid_init rejected validated parameters");
+    c.p.kp_v_per_m = static_cast<R>(embedded::kNaN);
+  }
+  return c;
+}
+
+// The memory xc (∫e, and w when filtered) in the law's scalar type.
+template <class R>
+typename embedded::Api<R>::PidMemory pid_memory(std::span<const double> xc) noexcept {
+  return {static_cast<R>(xc[0]), xc.size() > 1 ? static_cast<R>(xc[1]) : R{0}};
+}
+
+template <class R>
+void store(const typename embedded::Api<R>::PidMemory& m, std::span<double> xc) noexcept {
+  xc[0] = static_cast<double>(m.integral_m_s);
+  if (xc.size() > 1) xc[1] = static_cast<double>(m.position_filter_m);
+}
+
+constexpr double kNoLimit = std::numeric_limits<double>::infinity();
+
+template <class R>
+double sampled_pid_command(const PidParams& p, std::span<const double> xc, const Measurement& y, const Reference& r,
+                           double period_s) noexcept {
+  using A = embedded::Api<R>;
+  const auto c = embedded_pid<R>(p, period_s, kNoLimit);
+  const auto m = pid_memory<R>(xc);
+  const auto ym = embedded::measurement<R>(y);
+  const auto rr = embedded::reference<R>(r);
+  return static_cast<double>(A::pid_command(&c, &m, &ym, &rr));
+}
+
+template <class R>
+void sampled_pid_advance(const PidParams& p, std::span<double> xc, const Measurement& y, const Reference& r,
+                         double u_applied_v, double period_s) noexcept {
+  using A = embedded::Api<R>;
+  const auto c = embedded_pid<R>(p, period_s, kNoLimit);
+  const auto m = pid_memory<R>(xc);
+  const auto ym = embedded::measurement<R>(y);
+  const auto rr = embedded::reference<R>(r);
+  typename A::PidMemory next{};
+  A::pid_advance(&c, &m, &ym, &rr, static_cast<R>(u_applied_v), &next);
+  store<R>(next, xc);
+}
+
+template <class R>
+double sampled_pid_update(const PidParams& p, std::span<const double> xc, const Measurement& y, const Reference& r,
+                          double limit_v, double period_s, std::span<double> xc_next) noexcept {
+  using A = embedded::Api<R>;
+  const auto c = embedded_pid<R>(p, period_s, limit_v);
+  const auto m = pid_memory<R>(xc);
+  const auto ym = embedded::measurement<R>(y);
+  const auto rr = embedded::reference<R>(r);
+  typename A::PidMemory next{};
+  const R u = A::pid_update(&c, &m, &ym, &rr, &next);
+  store<R>(next, xc_next);
+  return static_cast<double>(u);
 }
 
 }  // namespace
@@ -80,6 +166,9 @@ std::vector<ParamProblem> PidParams::validate(const ValidationContext& loop) con
   std::vector<ParamProblem> out = validate();
   if (loop.sampled && !(loop.sample_period_s > 0.0 && std::isfinite(loop.sample_period_s))) {
     out.push_back({"sample_period_s", "a finite number > 0", fmt::format("{}", loop.sample_period_s)});
+  }
+  if (precision == Precision::single_precision && !loop.sampled) {
+    out.push_back({"precision", "\"double\" in continuous mode (float is the sampled law's scalar type)", "float"});
   }
   if (derivative_source == DerivativeSource::filtered_difference && !loop.sampled &&
       !(derivative_filter_time_constant_s > 0.0)) {
@@ -130,7 +219,14 @@ double Pid::command(std::span<const double> xc, const Measurement& y, const Refe
 
 double Pid::sampled_command(std::span<const double> xc, const Measurement& y, const Reference& r,
                             double period_s) const noexcept {
-  return command_at(xc, y, r, period_s);
+  return p_.precision == Precision::single_precision ? sampled_pid_command<float>(p_, xc, y, r, period_s)
+                                                     : sampled_pid_command<double>(p_, xc, y, r, period_s);
+}
+
+double Pid::sampled_command_and_advance(std::span<const double> xc, const Measurement& y, const Reference& r,
+                                        double limit_v, double period_s, std::span<double> xc_next) const noexcept {
+  return p_.precision == Precision::single_precision ? sampled_pid_update<float>(p_, xc, y, r, limit_v, period_s, xc_next)
+                                                     : sampled_pid_update<double>(p_, xc, y, r, limit_v, period_s, xc_next);
 }
 
 double Pid::integral_rate(std::span<const double> xc, const Measurement& y, const Reference& r,
@@ -152,10 +248,10 @@ void Pid::derivative(std::span<const double> xc, const Measurement& y, const Ref
 
 void Pid::advance(std::span<double> xc, const Measurement& y, const Reference& r, double u_applied_v,
                   double period_s) const noexcept {
-  xc[0] += period_s * integral_rate(xc, y, r, u_applied_v, period_s);  // S += Ts·e for every rule (pid.hpp)
-  if (filtered()) {
-    const double v = velocity_mps(xc, y, period_s);
-    xc[1] = y.x_m - p_.derivative_filter_time_constant_s * v;  // w_k = x_k − τ·v_k
+  if (p_.precision == Precision::single_precision) {
+    sampled_pid_advance<float>(p_, xc, y, r, u_applied_v, period_s);
+  } else {
+    sampled_pid_advance<double>(p_, xc, y, r, u_applied_v, period_s);
   }
 }
 

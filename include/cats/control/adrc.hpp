@@ -34,6 +34,8 @@
 //          Õ = [C; CΦ̃; CΦ̃²; CΦ̃³]. Per call: a few 4×4 products and one 4×4 inverse on fixed-size
 //          Eigen types. Nothing allocates and nothing is cached, so the period may change from call
 //          to call and one const controller may serve several threads. As Ts → 0, L_d → Ts·L.
+// The sampled law (command, both ESO updates, L_d's design) is cats_embedded's
+// (embedded/src/adrc.inc), which the continuous command() calls too.
 // In both, the command at sample k uses z_k, the estimate from the samples up to k − 1 (the
 // "predictive" discrete ESO; the continuous one is strictly proper too).
 #include <array>
@@ -46,6 +48,7 @@
 #include "cats/params.hpp"
 #include "cats/plant/reduced.hpp"
 #include "cats/registry.hpp"
+#include "cats_embedded/cats_embedded.h"
 
 namespace cats {
 
@@ -73,6 +76,7 @@ struct AdrcParams {
   double model_spring_rad_per_s = 0.0;
   // zoh by default: its poles are e^{−ω_o Ts} for every Ts, euler's leave the unit circle at ω_o·Ts = 2.
   AdrcDiscretisation discretisation = AdrcDiscretisation::zoh;
+  Precision precision = Precision::double_precision;  // the sampled law's scalar type (controller.hpp)
 
   // Every problem with these values (empty when valid).
   [[nodiscard]] std::vector<ParamProblem> validate() const;
@@ -109,8 +113,12 @@ class Adrc final : public Controller {
                                const Reference& r) const noexcept override;
   void derivative(std::span<const double> xc, const Measurement& y, const Reference& r,
                   double u_applied_v, std::span<double> dxc) const noexcept override;
+  [[nodiscard]] double sampled_command(std::span<const double> xc, const Measurement& y, const Reference& r,
+                                       double period_s) const noexcept override;
   void advance(std::span<double> xc, const Measurement& y, const Reference& r, double u_applied_v,
                double period_s) const noexcept override;
+  double sampled_command_and_advance(std::span<const double> xc, const Measurement& y, const Reference& r,
+                                     double limit_v, double period_s, std::span<double> xc_next) const noexcept override;
   [[nodiscard]] std::span<const std::string_view> signal_names() const noexcept override { return kSignalNames; }
   void signals(std::span<const double> xc, const Measurement& y, const Reference& r,
                std::span<double> out) const noexcept override;
@@ -128,16 +136,13 @@ class Adrc final : public Controller {
 
  private:
   AdrcParams p_;
+  cats_adrc_d law_;  // the embedded law for p_, for the command (which no period enters)
   Mat4 a_;
   Vec4 b_;
   Vec4 l_;
   Eigen::Vector3d k_;
 
   [[nodiscard]] double spring2() const noexcept { return p_.model_spring_rad_per_s * p_.model_spring_rad_per_s; }
-  // Φ̃ = D·Φ·D⁻¹, D = diag(1, Ts, Ts², Ts³): its entries depend on ω_m·Ts only.
-  [[nodiscard]] Mat4 scaled_transition(double period_s) const noexcept;
-  // L̃ = D·L_d for that Φ̃.
-  [[nodiscard]] Vec4 scaled_gain(const Mat4& scaled_phi, double period_s) const noexcept;
 };
 
 }  // namespace cats

@@ -29,6 +29,12 @@ struct Reference {
   double j_mps3 = 0.0;
 };
 
+// The scalar type of a controller's sampled law (cats_embedded's _d or _f functions): float runs
+// it as on a single-precision FPU, to measure what that costs (docs/embedded.md). Continuous
+// mode always runs in double.
+enum class Precision { double_precision, single_precision };
+[[nodiscard]] const NameTable<Precision>& precision_names();
+
 // The most memory states a controller may have; sampled mode keeps its scratch on the stack.
 inline constexpr std::size_t kMaxControllerStates = 16;
 

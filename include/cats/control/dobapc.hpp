@@ -22,6 +22,8 @@
 //          command's acceleration estimate (in ẏ3) uses the same α_d, i.e. the discrete
 //          observer's actual rate. α_d ≤ min(α, 1/Ts): the update never overshoots.
 // Both then clamp T̂ (and a bounded B̂) into its bounds, so eq. (12) holds after every update.
+// The law is cats_embedded's (embedded/src/dobapc.inc): terms(), the sampled command and the
+// update call it, in continuous and sampled mode alike.
 #include <array>
 #include <optional>
 #include <vector>
@@ -30,6 +32,7 @@
 #include "cats/params.hpp"
 #include "cats/plant/reduced.hpp"
 #include "cats/registry.hpp"
+#include "cats_embedded/cats_embedded.h"
 
 namespace cats {
 
@@ -71,6 +74,7 @@ struct DobapcParams {
   double min_valve_pressure_drop_pa = 1e5;
   AccelerationSource acceleration = AccelerationSource::observer;
   DobapcDiscretisation discretisation = DobapcDiscretisation::euler;  // sampled mode only
+  Precision precision = Precision::double_precision;  // the sampled law's scalar type (controller.hpp)
   // The controller's nominal model (Table 1 by default, the plant's values in a scenario).
   ReducedParams model;
 
@@ -100,6 +104,8 @@ class Dobapc final : public Controller {
   explicit Dobapc(DobapcParams params);
 
   [[nodiscard]] std::string_view name() const noexcept override { return "dobapc"; }
+  // precision = float needs sampled mode.
+  [[nodiscard]] std::vector<ParamProblem> validate(const ValidationContext& loop) const override;
   [[nodiscard]] std::size_t state_size() const noexcept override { return 3; }
   [[nodiscard]] std::span<const std::string_view> state_names() const noexcept override { return kStateNames; }
   void initial_state(std::span<double> xc) const noexcept override;
@@ -147,11 +153,8 @@ class Dobapc final : public Controller {
   [[nodiscard]] double observer_gain_ratio(double period_s) const noexcept;
 
  private:
-  // advance()'s update from the memory xc and its terms k, into xc_next (may be xc's storage only
-  // if xc is a copy).
-  void euler_step(std::span<const double> xc, const Terms& k, double period_s, std::span<double> xc_next) const noexcept;
-
   DobapcParams p_;
+  cats_dobapc_d law_;  // the embedded law for p_ (its period's gain ratio unused: terms() pass their own)
   double t_min_, t_max_;
   double b_min_, b_max_;
   double t_rate_max_, b_rate_max_;  // +∞ unless limited

@@ -15,6 +15,9 @@
 // S starts at 0, i.e. I_0 = −c·Ts·e_0: zero whenever the run starts on its reference, as every
 // shipped scenario does. Ts is the argument of sampled_command() and advance(); command() and
 // derivative() are the continuous law (Ts = 0 in the formulas above).
+// The sampled law is cats_embedded's (cats_pid_command/advance/update, embedded/src/pid.inc):
+// sampled_command(), advance() and sampled_command_and_advance() call it; command() and
+// derivative() are the continuous law here.
 // Optional anti-windup by conditional integration (the integral stops while the command is
 // limited and e would drive it further); off by default so that eq. (29) is what runs.
 #include <array>
@@ -39,6 +42,8 @@ struct PidParams {
   PidDiscretisation discretisation = PidDiscretisation::euler;
   DerivativeSource derivative_source = DerivativeSource::measured;
   double derivative_filter_time_constant_s = 1e-3;  // τ; may be 0 in sampled mode only
+  // The sampled law's scalar type (controller.hpp); float needs sampled mode.
+  Precision precision = Precision::double_precision;
   // w(0): the differentiator starts settled at the initial position (scenario [initial] x_m).
   double initial_position_m = 0.0;
 
@@ -80,6 +85,8 @@ class Pid final : public Controller {
                                        double period_s) const noexcept override;
   void advance(std::span<double> xc, const Measurement& y, const Reference& r, double u_applied_v,
                double period_s) const noexcept override;
+  double sampled_command_and_advance(std::span<const double> xc, const Measurement& y, const Reference& r,
+                                     double limit_v, double period_s, std::span<double> xc_next) const noexcept override;
 
   [[nodiscard]] bool filtered() const noexcept;
   // The velocity the derivative term uses (m/s): measured, or the differentiator's output, in

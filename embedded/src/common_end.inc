@@ -1,0 +1,10 @@
+#undef R
+#undef N
+#undef CE_SQRT
+#undef CE_EXP
+#undef CE_EXPM1
+#undef CE_SIN
+#undef CE_COS
+#undef CE_INF
+#undef CE_CHECK
+#undef CE_REJECT

@@ -1,0 +1,11 @@
+/* cats_embedded: dobapc in double (_d) and float (_f). */
+#include "cats_embedded/cats_embedded.h"
+
+#define CATS_EMB_REAL double
+#define CATS_EMB_SUFFIX _d
+#include "dobapc.inc"
+#undef CATS_EMB_REAL
+#undef CATS_EMB_SUFFIX
+#define CATS_EMB_REAL float
+#define CATS_EMB_SUFFIX _f
+#include "dobapc.inc"
