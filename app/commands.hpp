@@ -30,6 +30,9 @@ void register_sweep(CLI::App& app);
 void register_list(CLI::App& app);
 void register_tune(CLI::App& app);
 void register_fit(CLI::App& app);
+// `cats export` (cmd_export.cpp) and its targets, each registered under it.
+void register_export(CLI::App& app);
+void register_export_c(CLI::App& export_cmd);  // cmd_export_c.cpp
 
 // The exit status the process returns; a command sets it.
 int& exit_status();

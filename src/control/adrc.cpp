@@ -36,7 +36,7 @@ std::string number(double v) { return fmt::format("{}", v); }
 
 // cats_embedded's ADRC for these parameters, sampled every period_s, limited to ±limit_v.
 template <class R>
-typename embedded::Api<R>::Adrc embedded_adrc(const AdrcParams& p, double period_s, double limit_v) noexcept {
+typename embedded::Api<R>::AdrcParams embedded_adrc_params(const AdrcParams& p, double period_s, double limit_v) noexcept {
   using A = embedded::Api<R>;
   typename A::AdrcParams q{};
   A::adrc_defaults(&q);
@@ -49,6 +49,13 @@ typename embedded::Api<R>::Adrc embedded_adrc(const AdrcParams& p, double period
   q.sample_period_s = static_cast<R>(period_s);
   q.command_limit_v = static_cast<R>(limit_v);
   q.range = embedded::unlimited_range<R>();
+  return q;
+}
+
+template <class R>
+typename embedded::Api<R>::Adrc embedded_adrc(const AdrcParams& p, double period_s, double limit_v) noexcept {
+  using A = embedded::Api<R>;
+  const typename A::AdrcParams q = embedded_adrc_params<R>(p, period_s, limit_v);
   typename A::Adrc c{};
   if (A::adrc_init(&c, &q, nullptr) != CATS_OK) {
     assert(false && "cats_adrc_init rejected validated parameters");
@@ -107,6 +114,10 @@ double sampled_adrc_update(const AdrcParams& p, std::span<const double> xc, cons
 }
 
 }  // namespace
+
+cats_adrc_params_d embedded_params(const AdrcParams& p, double period_s, double limit_v) noexcept {
+  return embedded_adrc_params<double>(p, period_s, limit_v);
+}
 
 double nominal_input_gain_mps3_per_v(const ReducedParams& m, double load_torque_nm) noexcept {
   // x⃛1 = a·ẋ3 + … with a = 2AL²/J (eq. 7), and ẋ3 = kq·kv·R·u/(2h) + … with h = V0/βe at x1 = 0.

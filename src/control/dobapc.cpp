@@ -70,7 +70,7 @@ DobapcParams parse_dobapc(SectionReader& dob, const ControllerContext& context) 
 
 // cats_embedded's dobapc for these parameters, sampled every period_s, limited to ±limit_v.
 template <class R>
-typename embedded::Api<R>::Dobapc embedded_dobapc(const DobapcParams& p, double period_s, double limit_v) noexcept {
+typename embedded::Api<R>::DobapcParams embedded_dobapc_params(const DobapcParams& p, double period_s, double limit_v) noexcept {
   using A = embedded::Api<R>;
   constexpr double inf = std::numeric_limits<double>::infinity();
   const auto real = [](double v) { return static_cast<R>(v); };
@@ -104,6 +104,13 @@ typename embedded::Api<R>::Dobapc embedded_dobapc(const DobapcParams& p, double 
   q.sample_period_s = real(period_s);
   q.command_limit_v = real(limit_v);
   q.range = embedded::unlimited_range<R>();
+  return q;
+}
+
+template <class R>
+typename embedded::Api<R>::Dobapc embedded_dobapc(const DobapcParams& p, double period_s, double limit_v) noexcept {
+  using A = embedded::Api<R>;
+  const typename A::DobapcParams q = embedded_dobapc_params<R>(p, period_s, limit_v);
   typename A::Dobapc c{};
   if (A::dobapc_init(&c, &q, nullptr) != CATS_OK) {
     assert(false && "cats_dobapc_init rejected validated parameters");
@@ -165,6 +172,10 @@ double sampled_dobapc_update(const DobapcParams& p, std::span<const double> xc, 
 }
 
 }  // namespace
+
+cats_dobapc_params_d embedded_params(const DobapcParams& p, double period_s, double limit_v) noexcept {
+  return embedded_dobapc_params<double>(p, period_s, limit_v);
+}
 
 const NameTable<AccelerationSource>& acceleration_source_names() {
   static const NameTable<AccelerationSource> t = {{"observer", AccelerationSource::observer}, {"none", AccelerationSource::none}};

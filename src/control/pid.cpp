@@ -51,7 +51,7 @@ double current_sample_weight(PidDiscretisation d) noexcept {
 
 // cats_embedded's PID for these parameters, sampled every period_s, limited to ±limit_v.
 template <class R>
-typename embedded::Api<R>::Pid embedded_pid(const PidParams& p, double period_s, double limit_v) noexcept {
+typename embedded::Api<R>::PidParams embedded_pid_params(const PidParams& p, double period_s, double limit_v) noexcept {
   using A = embedded::Api<R>;
   typename A::PidParams q{};
   A::pid_defaults(&q);
@@ -71,6 +71,13 @@ typename embedded::Api<R>::Pid embedded_pid(const PidParams& p, double period_s,
   q.sample_period_s = static_cast<R>(period_s);
   q.command_limit_v = static_cast<R>(limit_v);
   q.range = embedded::unlimited_range<R>();
+  return q;
+}
+
+template <class R>
+typename embedded::Api<R>::Pid embedded_pid(const PidParams& p, double period_s, double limit_v) noexcept {
+  using A = embedded::Api<R>;
+  const typename A::PidParams q = embedded_pid_params<R>(p, period_s, limit_v);
   typename A::Pid c{};
   if (A::pid_init(&c, &q, nullptr) != CATS_OK) {
     assert(false && "cats_pid_init rejected validated parameters");
@@ -132,6 +139,10 @@ double sampled_pid_update(const PidParams& p, std::span<const double> xc, const 
 }
 
 }  // namespace
+
+cats_pid_params_d embedded_params(const PidParams& p, double period_s, double limit_v) noexcept {
+  return embedded_pid_params<double>(p, period_s, limit_v);
+}
 
 const NameTable<PidDiscretisation>& pid_discretisation_names() {
   static const NameTable<PidDiscretisation> t = {{"euler", PidDiscretisation::euler},

@@ -84,6 +84,11 @@ struct AdrcParams {
   [[nodiscard]] std::vector<ParamProblem> validate(const ValidationContext& loop) const;
 };
 
+// The cats_embedded parameters (cats_embedded.h) the sampled mode runs for p, sampled every
+// period_s and limited to ±limit_v, with no measurement range (the simulator checks none);
+// `cats export c` writes them.
+[[nodiscard]] cats_adrc_params_d embedded_params(const AdrcParams& p, double period_s, double limit_v) noexcept;
+
 // The registry entry: "adrc", its [adrc] section (the keys above but initial_position_m, which a
 // scenario takes from [initial] x_m) and its factory (src/control/builtin.cpp).
 [[nodiscard]] ControllerEntry adrc_registry_entry();

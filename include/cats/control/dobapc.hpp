@@ -83,6 +83,11 @@ struct DobapcParams {
   [[nodiscard]] std::vector<ParamProblem> validate() const;
 };
 
+// The cats_embedded parameters (cats_embedded.h) the sampled mode runs for p, sampled every
+// period_s and limited to ±limit_v, with no measurement range (the simulator checks none);
+// `cats export c` writes them.
+[[nodiscard]] cats_dobapc_params_d embedded_params(const DobapcParams& p, double period_s, double limit_v) noexcept;
+
 // The registry entry: "dobapc", its [dobapc] section and its factory (src/control/builtin.cpp).
 [[nodiscard]] ControllerEntry dobapc_registry_entry();
 

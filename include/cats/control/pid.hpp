@@ -26,6 +26,7 @@
 #include "cats/control/controller.hpp"
 #include "cats/params.hpp"
 #include "cats/registry.hpp"
+#include "cats_embedded/cats_embedded.h"
 
 namespace cats {
 
@@ -54,6 +55,11 @@ struct PidParams {
   // so it needs sampled mode.
   [[nodiscard]] std::vector<ParamProblem> validate(const ValidationContext& loop) const;
 };
+
+// The cats_embedded parameters (cats_embedded.h) the sampled mode runs for p, sampled every
+// period_s and limited to ±limit_v, with no measurement range (the simulator checks none);
+// `cats export c` writes them.
+[[nodiscard]] cats_pid_params_d embedded_params(const PidParams& p, double period_s, double limit_v) noexcept;
 
 // The registry entry: "pid", its [pid] section and its factory (src/control/builtin.cpp).
 [[nodiscard]] ControllerEntry pid_registry_entry();
