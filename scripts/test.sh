@@ -33,8 +33,8 @@ for job in $JOBS; do
       phase "sanitize: packages"
       bash scripts/setup.sh --packages-only
       phase "sanitize: build"
-      cmake -S . -B build-sanitize -DCMAKE_CXX_COMPILER=clang++ -DCMAKE_BUILD_TYPE=Debug \
-        -DCMAKE_CXX_FLAGS_DEBUG="-O1 -g" -DCATS_SANITIZE=ON -DCATS_WERROR=ON -DCATS_BUILD_FUZZ=ON \
+      cmake -S . -B build-sanitize -DCMAKE_C_COMPILER=clang -DCMAKE_CXX_COMPILER=clang++ -DCMAKE_BUILD_TYPE=Debug \
+        -DCMAKE_C_FLAGS_DEBUG="-O1 -g" -DCMAKE_CXX_FLAGS_DEBUG="-O1 -g" -DCATS_SANITIZE=ON -DCATS_WERROR=ON -DCATS_BUILD_FUZZ=ON \
         -DCATS_BUILD_BENCHMARKS=OFF
       cmake --build build-sanitize -j"$NPROC"
       phase "sanitize: ctest"

@@ -19,9 +19,23 @@ foreach(src ${CATS_TEST_SOURCES})
     target_include_directories(${name} PRIVATE ${PROJECT_SOURCE_DIR}/app)
     target_link_libraries(${name} PRIVATE fmt::fmt)
   endif()
+  if(name STREQUAL "test_export_c")
+    target_link_libraries(${name} PRIVATE ${CMAKE_DL_LIBS})  # dlopen of the exported controller
+  endif()
   if(name STREQUAL "test_stream")
     target_link_libraries(${name} PRIVATE fmt::fmt)  # fmt's runtime "{}" as the reference text
   endif()
   cats_warnings(${name})
   gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 600)
 endforeach()
+
+# cats_embedded builds freestanding (no hosted library, C99 and C++ with -fno-exceptions
+# -fno-rtti) for x86-64, and for Cortex-M4F/R5 when Debian's gcc-arm-none-eabi is installed
+# (skipped, exit 77, when it is not).
+add_test(NAME embedded_freestanding_x86_64
+  COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/embedded/freestanding.sh ${PROJECT_SOURCE_DIR}/embedded
+          ${CMAKE_C_COMPILER} ${CMAKE_CXX_COMPILER})
+add_test(NAME embedded_freestanding_arm
+  COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/embedded/freestanding.sh ${PROJECT_SOURCE_DIR}/embedded
+          ${CMAKE_C_COMPILER} ${CMAKE_CXX_COMPILER} arm)
+set_tests_properties(embedded_freestanding_arm PROPERTIES SKIP_RETURN_CODE 77)

@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
 # freestanding.sh EMBEDDED_DIR CC CXX [arm]: cats_embedded compiles with no hosted library
 # (docs/embedded.md), checked by building it as
-#   - C99 with -ffreestanding -nostdlib, and as C++20 with -ffreestanding -fno-exceptions -fno-rtti
+#   - C99 with -ffreestanding (linked with -nostdlib), and as C++20 with -ffreestanding -fno-exceptions -fno-rtti
 #     (a C++ PLC project compiles it so), -Werror, for x86-64: its objects may need no symbol but
 #     the five libm functions (sqrt, exp, expm1, sin, cos and their float forms), and link with
 #     -nostdlib into a shared object against stubs of just those;
@@ -32,9 +32,9 @@ check_symbols() {  # check_symbols NM OBJECT...: only the allowed undefined symb
 
 if [ "$target" = "x86-64" ]; then
   for law in $laws; do
-    "$cc" -std=c99 -O2 -ffreestanding -fno-math-errno -nostdlib "${warn[@]}" -fPIC -I"$dir/include" \
+    "$cc" -std=c99 -O2 -ffreestanding -fno-math-errno "${warn[@]}" -fPIC -I"$dir/include" \
       -c "$dir/src/$law.c" -o "$out/$law.o"
-    "$cxx" -x c++ -std=c++20 -O2 -ffreestanding -fno-exceptions -fno-rtti -fno-math-errno -nostdlib \
+    "$cxx" -x c++ -std=c++20 -O2 -ffreestanding -fno-exceptions -fno-rtti -fno-math-errno \
       "${warn[@]}" -Wno-old-style-cast -I"$dir/include" -c "$dir/src/$law.c" -o "$out/$law.cxx.o"
   done
   check_symbols nm "$out"/*.o
@@ -48,7 +48,7 @@ if [ "$target" = "x86-64" ]; then
     'void* memset(void* d, int c, size_t n) { char* a = d; while (n--) *a++ = (char)c; return d; }' > "$out/stubs.c"
   "$cc" -std=c99 -O2 -ffreestanding -fno-builtin -fPIC -c "$out/stubs.c" -o "$out/stubs.o"
   "$cc" -shared -nostdlib -Wl,--no-undefined -o "$out/libcats_embedded.so" "$out"/pid.o "$out"/dobapc.o "$out"/adrc.o "$out/stubs.o"
-  echo "freestanding.sh: x86-64: C99 and C++20 freestanding builds, no symbols beyond sqrt/exp/expm1/sin/cos"
+  echo "freestanding.sh: x86-64: C99 and C++20 freestanding builds, no symbols beyond sqrt, exp, expm1, sin, cos, memcpy, memset"
   size "$out"/pid.o "$out"/dobapc.o "$out"/adrc.o
   exit 0
 fi
@@ -63,10 +63,10 @@ for cpu in "cortex-m4 -mthumb -mfloat-abi=hard -mfpu=fpv4-sp-d16" "cortex-r5 -ma
   mkdir -p "$out/$name"
   for law in $laws; do
     # shellcheck disable=SC2086
-    "$arm" -mcpu=$cpu -std=c99 -O2 -ffreestanding -fno-math-errno -nostdlib "${warn[@]}" -I"$dir/include" \
+    "$arm" -mcpu=$cpu -std=c99 -O2 -ffreestanding -fno-math-errno "${warn[@]}" -I"$dir/include" \
       -c "$dir/src/$law.c" -o "$out/$name/$law.o"
   done
   check_symbols arm-none-eabi-nm "$out/$name"/*.o
-  echo "freestanding.sh: $name: C99 freestanding build, no symbols beyond sqrt/exp/expm1/sin/cos"
+  echo "freestanding.sh: $name: C99 freestanding build, no symbols beyond sqrt, exp, expm1, sin, cos, memcpy, memset"
   arm-none-eabi-size "$out/$name"/*.o
 done
