@@ -46,7 +46,7 @@ max_dx() {  # max |x_m| difference of two trajectories
 }
 echo
 echo "## float against double (max |e| in µm; Δx = max |x_float − x_double| in µm)"
-echo "| scenario | controller | max abs e, double | max abs e, float | Δx | spec, float |"
+echo "| scenario | controller | max abs e, double | max abs e, float | Δx | spec, double / float |"
 echo "|---|---|---|---|---|---|"
 IDEAL=(--set sensors.displacement_resolution_m=0.0 --set sensors.displacement_noise_m=0.0
        --set sensors.velocity_noise_mps=0.0 --set sensors.pressure_noise_pa=0.0 --set sensors.pressure_adc_bits=0
@@ -62,7 +62,8 @@ for sc in paper-plc paper-plc-ideal paper-rig; do
       --out "$W/$sc-$c-f" > /dev/null || true
     ed=$(metric "$W/$sc-$c-d/metrics.json" max_abs_error_m)
     ef=$(metric "$W/$sc-$c-f/metrics.json" max_abs_error_m)
-    spec=$(python3 -c "import json,sys; s=json.load(open(sys.argv[1])).get('spec'); print('pass' if s and s['pass'] else ('fail' if s else '-'))" "$W/$sc-$c-f/metrics.json")
+    verdict() { python3 -c "import json,sys; s=json.load(open(sys.argv[1])).get('spec'); print('pass' if s and s['pass'] else ('fail' if s else '-'))" "$1"; }
+    spec="$(verdict "$W/$sc-$c-d/metrics.json") / $(verdict "$W/$sc-$c-f/metrics.json")"
     dx=$(max_dx "$W/$sc-$c-d/trajectory.csv" "$W/$sc-$c-f/trajectory.csv")
     awk -v s="$sc" -v c="$c" -v ed="$ed" -v ef="$ef" -v dx="$dx" -v sp="$spec" \
       'BEGIN {printf "| %s | %s | %.4g | %.4g | %.3g | %s |\n", s, c, ed * 1e6, ef * 1e6, dx * 1e6, sp}'
