@@ -8,6 +8,7 @@
 #include <limits>
 #include <span>
 #include <string_view>
+#include <type_traits>
 #include <vector>
 
 #include "cats/control/controller.hpp"
@@ -16,11 +17,14 @@
 
 namespace cats::test {
 
-template <class C>
+// R: the law's scalar type (double: the _d API, float: the _f one).
+template <class C, class R = double>
 class SteppedController final : public Controller {
  public:
-  using Step = double (*)(C*, const cats_measurement_d*, const cats_reference_d*);
-  using Memory = void (*)(const C*, double*);
+  using M = std::conditional_t<std::is_same_v<R, float>, cats_measurement_f, cats_measurement_d>;
+  using Ref = std::conditional_t<std::is_same_v<R, float>, cats_reference_f, cats_reference_d>;
+  using Step = R (*)(C*, const M*, const Ref*);
+  using Memory = void (*)(const C*, R*);
 
   // like: cats' controller of the same law (names, sizes, validation); c: an initialised C
   // controller; memory writes its memory in like's state order.
@@ -30,7 +34,7 @@ class SteppedController final : public Controller {
   [[nodiscard]] std::string_view name() const noexcept override { return "stepped"; }
   [[nodiscard]] std::size_t state_size() const noexcept override { return like_.state_size(); }
   [[nodiscard]] std::span<const std::string_view> state_names() const noexcept override { return like_.state_names(); }
-  void initial_state(std::span<double> xc) const noexcept override { memory_(&c_, xc.data()); }
+  void initial_state(std::span<double> xc) const noexcept override { read_memory(xc); }
   void state_scale(std::span<double> scale) const noexcept override { like_.state_scale(scale); }
   [[nodiscard]] int reference_derivatives() const noexcept override { return like_.reference_derivatives(); }
   [[nodiscard]] std::vector<ParamProblem> validate(const ValidationContext& loop) const override { return like_.validate(loop); }
@@ -44,15 +48,21 @@ class SteppedController final : public Controller {
   }
   double sampled_command_and_advance(std::span<const double> /*xc*/, const Measurement& y, const Reference& r,
                                      double /*limit_v*/, double /*period_s*/, std::span<double> xc_next) const noexcept override {
-    const cats_measurement_d ym{y.x_m, y.v_mps, y.p1_pa, y.p2_pa};
-    const cats_reference_d rr{r.x_m, r.v_mps, r.a_mps2, r.j_mps3};
-    const double u = step_(&c_, &ym, &rr);
-    memory_(&c_, xc_next.data());
-    return u;
+    const M ym{static_cast<R>(y.x_m), static_cast<R>(y.v_mps), static_cast<R>(y.p1_pa), static_cast<R>(y.p2_pa)};
+    const Ref rr{static_cast<R>(r.x_m), static_cast<R>(r.v_mps), static_cast<R>(r.a_mps2), static_cast<R>(r.j_mps3)};
+    const R u = step_(&c_, &ym, &rr);
+    read_memory(xc_next);
+    return static_cast<double>(u);
   }
   [[nodiscard]] const C& embedded() const noexcept { return c_; }
 
  private:
+  void read_memory(std::span<double> xc) const noexcept {
+    R m[kMaxControllerStates] = {};
+    memory_(&c_, m);
+    for (std::size_t i = 0; i < xc.size(); ++i) xc[i] = static_cast<double>(m[i]);
+  }
+
   const Controller& like_;
   mutable C c_;
   Step step_;

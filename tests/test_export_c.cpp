@@ -9,6 +9,8 @@
 #include <filesystem>
 #include <sstream>
 #include <string>
+#include <type_traits>
+#include <vector>
 
 #include "cats/registry.hpp"
 #include "cats/scenario/scenario.hpp"
@@ -54,13 +56,16 @@ class Library {
   void* handle_;
 };
 
-template <class C>
+// R = float: exported with --precision float, against cats' run with precision = "float".
+template <class C, class R = double>
 void expect_export_is_cats_run(const std::filesystem::path& scenario, const std::string& controller,
                                const std::vector<std::string>& overrides = {}) {
   const test::TempDir tmp;
   const std::filesystem::path dir = tmp / "export";
   std::string set;
   for (const std::string& o : overrides) set += " --set " + shell_quote(o);
+  constexpr bool single = std::is_same_v<R, float>;
+  if (single) set += " --precision float";
   export_c(scenario, controller, dir, set);
   // The folder compiles as plain C99, warning-free (the law's file and cats_export.c; the other
   // laws' files are there for another export); the example runs on one sample.
@@ -84,20 +89,22 @@ void expect_export_is_cats_run(const std::filesystem::path& scenario, const std:
   const Library lib(dir / "libexport.so");
   ASSERT_TRUE(lib.ok()) << dlerror();
   const auto init = lib.get<cats_status (*)(C*, const char**)>("cats_export_init");
-  const auto step = lib.get<typename test::SteppedController<C>::Step>("cats_export_step");
-  const auto memory = lib.get<typename test::SteppedController<C>::Memory>("cats_export_memory");
+  const auto step = lib.get<typename test::SteppedController<C, R>::Step>("cats_export_step");
+  const auto memory = lib.get<typename test::SteppedController<C, R>::Memory>("cats_export_memory");
   ASSERT_TRUE(init != nullptr && step != nullptr && memory != nullptr);
   C c{};
   const char* bad = nullptr;
   ASSERT_EQ(init(&c, &bad), CATS_OK) << (bad ? bad : "");
 
-  const Scenario sc = load_scenario(scenario, overrides);
+  std::vector<std::string> run_overrides = overrides;
+  if (single) run_overrides.push_back(controller + ".precision=\"float\"");
+  const Scenario sc = load_scenario(scenario, run_overrides);
   ASSERT_EQ(sc.sim.mode, ControlMode::sampled);
   const auto plant = make_plant(sc);
   const auto own = make_controller(sc, controller);
   const SimulationResult expected = simulate(*plant, *own, sc.reference_m, sc.sim);  // what `cats run` runs
   ASSERT_TRUE(expected.complete) << expected.error;
-  const test::SteppedController<C> exported(*own, c, step, memory);
+  const test::SteppedController<C, R> exported(*own, c, step, memory);
   const SimulationResult got = simulate(*plant, exported, sc.reference_m, sc.sim);
   ASSERT_TRUE(got.complete) << got.error;
   EXPECT_EQ(test::first_difference(expected.trajectory, got.trajectory), "") << scenario << " / " << controller;
@@ -113,6 +120,13 @@ TEST(ExportC, ExportedControllerIsCatsSampledRunToTheBit) {
   expect_export_is_cats_run<cats_pid_d>(kScenarios / "paper-plc.toml", "pid",
                                         {"pid.derivative_source=\"filtered_difference\"", "pid.anti_windup=true"});
   expect_export_is_cats_run<cats_dobapc_d>(kScenarios / "rig-plc.toml", "dobapc", {"dobapc.b_max_n_m_s=1e5"});
+}
+
+TEST(ExportC, FloatExportIsCatsFloatRunToTheBit) {
+  if (!have_cc()) GTEST_SKIP() << "no C compiler 'cc' on PATH";
+  expect_export_is_cats_run<cats_pid_f, float>(kScenarios / "paper-plc.toml", "pid");
+  expect_export_is_cats_run<cats_dobapc_f, float>(kScenarios / "paper-plc.toml", "dobapc");
+  expect_export_is_cats_run<cats_adrc_f, float>(kScenarios / "paper-plc.toml", "adrc");
 }
 
 TEST(ExportC, AnOverlaySetsTheExportedParameters) {
