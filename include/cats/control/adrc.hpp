@@ -34,6 +34,8 @@
 //          Õ = [C; CΦ̃; CΦ̃²; CΦ̃³]. Per call: a few 4×4 products and one 4×4 inverse on fixed-size
 //          Eigen types. Nothing allocates and nothing is cached, so the period may change from call
 //          to call and one const controller may serve several threads. As Ts → 0, L_d → Ts·L.
+// The sampled law (command, both ESO updates, L_d's design) is cats_embedded's
+// (embedded/src/adrc.inc), which the continuous command() calls too.
 // In both, the command at sample k uses z_k, the estimate from the samples up to k − 1 (the
 // "predictive" discrete ESO; the continuous one is strictly proper too).
 #include <array>
@@ -46,6 +48,7 @@
 #include "cats/params.hpp"
 #include "cats/plant/reduced.hpp"
 #include "cats/registry.hpp"
+#include "cats_embedded/cats_embedded.h"
 
 namespace cats {
 
@@ -73,12 +76,18 @@ struct AdrcParams {
   double model_spring_rad_per_s = 0.0;
   // zoh by default: its poles are e^{−ω_o Ts} for every Ts, euler's leave the unit circle at ω_o·Ts = 2.
   AdrcDiscretisation discretisation = AdrcDiscretisation::zoh;
+  Precision precision = Precision::double_precision;  // the sampled law's scalar type (controller.hpp)
 
   // Every problem with these values (empty when valid).
   [[nodiscard]] std::vector<ParamProblem> validate() const;
   // validate()'s problems and the loop's: sampled with discretisation euler needs ω_o·Ts < 2.
   [[nodiscard]] std::vector<ParamProblem> validate(const ValidationContext& loop) const;
 };
+
+// The cats_embedded parameters (cats_embedded.h) the sampled mode runs for p, sampled every
+// period_s and limited to ±limit_v, with no measurement range (the simulator checks none);
+// `cats export c` writes them.
+[[nodiscard]] cats_adrc_params_d embedded_params(const AdrcParams& p, double period_s, double limit_v) noexcept;
 
 // The registry entry: "adrc", its [adrc] section (the keys above but initial_position_m, which a
 // scenario takes from [initial] x_m) and its factory (src/control/builtin.cpp).
@@ -109,8 +118,12 @@ class Adrc final : public Controller {
                                const Reference& r) const noexcept override;
   void derivative(std::span<const double> xc, const Measurement& y, const Reference& r,
                   double u_applied_v, std::span<double> dxc) const noexcept override;
+  [[nodiscard]] double sampled_command(std::span<const double> xc, const Measurement& y, const Reference& r,
+                                       double period_s) const noexcept override;
   void advance(std::span<double> xc, const Measurement& y, const Reference& r, double u_applied_v,
                double period_s) const noexcept override;
+  double sampled_command_and_advance(std::span<const double> xc, const Measurement& y, const Reference& r,
+                                     double limit_v, double period_s, std::span<double> xc_next) const noexcept override;
   [[nodiscard]] std::span<const std::string_view> signal_names() const noexcept override { return kSignalNames; }
   void signals(std::span<const double> xc, const Measurement& y, const Reference& r,
                std::span<double> out) const noexcept override;
@@ -128,16 +141,13 @@ class Adrc final : public Controller {
 
  private:
   AdrcParams p_;
+  cats_adrc_d law_;  // the embedded law for p_, for the command (which no period enters)
   Mat4 a_;
   Vec4 b_;
   Vec4 l_;
   Eigen::Vector3d k_;
 
   [[nodiscard]] double spring2() const noexcept { return p_.model_spring_rad_per_s * p_.model_spring_rad_per_s; }
-  // Φ̃ = D·Φ·D⁻¹, D = diag(1, Ts, Ts², Ts³): its entries depend on ω_m·Ts only.
-  [[nodiscard]] Mat4 scaled_transition(double period_s) const noexcept;
-  // L̃ = D·L_d for that Φ̃.
-  [[nodiscard]] Vec4 scaled_gain(const Mat4& scaled_phi, double period_s) const noexcept;
 };
 
 }  // namespace cats
