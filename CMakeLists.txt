@@ -91,6 +91,8 @@ else()
   target_link_libraries(cats PRIVATE tomlplusplus::tomlplusplus)
 endif()
 set_target_properties(cats PROPERTIES POSITION_INDEPENDENT_CODE ON)
+set_property(SOURCE ${PROJECT_SOURCE_DIR}/src/fmu/fmu.cpp APPEND PROPERTY COMPILE_DEFINITIONS
+             "CATS_VERSION_TEXT=\"${PROJECT_VERSION}\"")
 cats_warnings(cats)
 if(CATS_BUILD_FUZZ)
   # Coverage feedback for libFuzzer from the loader only (with toml++ compiled in), not from the
@@ -112,6 +114,22 @@ if(CATS_BUILD_APP)
   endif()
   cats_warnings(cats_cli)
   install(TARGETS cats_cli RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
+  # cats export fmu writes the zip with Debian's minizip (libminizip-dev); self-contained, its
+  # static library and zlib's are linked in, so that the command still needs only libc and libm.
+  if(CATS_SELF_CONTAINED)
+    find_library(CATS_MINIZIP_STATIC NAMES libminizip.a REQUIRED)
+    find_library(CATS_ZLIB_STATIC NAMES libz.a REQUIRED)
+    find_path(CATS_MINIZIP_INCLUDE zip.h PATH_SUFFIXES minizip REQUIRED)
+    target_include_directories(cats_cli SYSTEM PRIVATE ${CATS_MINIZIP_INCLUDE})
+    target_link_libraries(cats_cli PRIVATE ${CATS_MINIZIP_STATIC} ${CATS_ZLIB_STATIC})
+  else()
+    pkg_check_modules(MINIZIP REQUIRED IMPORTED_TARGET minizip)
+    target_link_libraries(cats_cli PRIVATE PkgConfig::MINIZIP)
+  endif()
+  target_compile_definitions(cats_cli PRIVATE "CATS_INSTALL_LIBDIR=\"${CMAKE_INSTALL_LIBDIR}\"")
+  # The FMU binary `cats export fmu` embeds, beside the cats executable.
+  add_subdirectory(fmu)
+  add_dependencies(cats_cli cats_fmu)
 endif()
 
 if(CATS_BUILD_TESTS)

@@ -30,6 +30,9 @@ void register_sweep(CLI::App& app);
 void register_list(CLI::App& app);
 void register_tune(CLI::App& app);
 void register_fit(CLI::App& app);
+void register_export(CLI::App& app);
+// The sub-subcommands of `cats export` (cmd_export.cpp creates it).
+void register_export_fmu(CLI::App& export_cmd);
 
 // The exit status the process returns; a command sets it.
 int& exit_status();

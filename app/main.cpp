@@ -19,6 +19,7 @@ int main(int argc, char** argv) {
   cats::cli::register_sweep(app);
   cats::cli::register_tune(app);
   cats::cli::register_fit(app);
+  cats::cli::register_export(app);
   cats::cli::register_list(app);
   try {
     app.parse(argc, argv);

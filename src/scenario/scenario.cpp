@@ -6,6 +6,7 @@
 
 #include <optional>
 #include <set>
+#include <sstream>
 
 #include <fmt/format.h>
 #include <fmt/ranges.h>
@@ -215,6 +216,25 @@ toml::table parse_with_overrides(const std::filesystem::path& file, const std::v
 Scenario load_scenario(const std::filesystem::path& file, const std::vector<std::string>& overrides,
                        const std::vector<std::filesystem::path>& overlays) {
   return read_scenario(parse_with_overrides(file, overrides, overlays), file);
+}
+
+std::string merged_scenario_toml(const std::filesystem::path& file, const std::vector<std::string>& overrides,
+                                 const std::vector<std::filesystem::path>& overlays) {
+  toml::table root = parse_with_overrides(file, overrides, overlays);
+  (void)read_scenario(root, file);  // the merged scenario must load as it is
+  for (const char* name : {"load", "reference"}) {
+    const toml::table* sec = root[name].as_table();
+    const std::optional<std::string> type = sec != nullptr ? (*sec)["type"].value<std::string>() : std::nullopt;
+    if (type && *type == "csv") {
+      throw ScenarioError(fmt::format("{}: [{}] type = \"csv\": a CSV signal's file is not embedded in a self-contained "
+                                      "scenario; give it as type = \"table\" (time_s and value arrays)",
+                                      file.string(), name));
+    }
+  }
+  std::ostringstream out;
+  out << toml::toml_formatter(root, toml::format_flags::none);
+  out << "\n";
+  return out.str();
 }
 
 std::vector<NumericKeyValue> scenario_numbers(const std::filesystem::path& file, const std::vector<std::string>& overrides) {

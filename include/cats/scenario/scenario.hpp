@@ -82,6 +82,15 @@ struct Scenario {
                                      const std::vector<std::string>& overrides = {},
                                      const std::vector<std::filesystem::path>& overlays = {});
 
+// The scenario file with its overlays and overrides merged (as load_scenario reads them), as one
+// TOML text that load_scenario reads back into the same scenario: what `cats export fmu` embeds.
+// Every value keeps its full precision (toml++ writes the shortest text that reads back to the
+// same double). Throws ScenarioError as load_scenario does, and for a csv signal (its file is
+// not part of the text).
+[[nodiscard]] std::string merged_scenario_toml(const std::filesystem::path& file,
+                                               const std::vector<std::string>& overrides = {},
+                                               const std::vector<std::filesystem::path>& overlays = {});
+
 // A real-valued key of a scenario with the value the scenario gives it (its file, --set, or the
 // default, derived defaults included) and its range.
 struct NumericKeyValue {
