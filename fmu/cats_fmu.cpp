@@ -205,7 +205,16 @@ class Unit {
                                  "or skip ahead)",
                                  t_s, t_s_));
     }
-    return desc_.unit == fmu::UnitKind::controller ? controller_step(h_s) : plant_step(t_s + h_s);
+    if (desc_.unit == fmu::UnitKind::controller) return controller_step(h_s);
+    // A run of equal steps h from t0 ends its n-th step at t0 + n·h, as cats' scheduler places
+    // its samples (k·Ts), not at a sum of steps that drifts by rounding.
+    if (h_s != grid_step_s_) {
+      grid_step_s_ = h_s;
+      grid_start_s_ = t_s_;
+      grid_steps_ = 0;
+    }
+    ++grid_steps_;
+    return plant_step(grid_start_s_ + static_cast<double>(grid_steps_) * h_s);
   }
 
   [[nodiscard]] double last_successful_time() const noexcept { return t_s_; }
@@ -340,6 +349,8 @@ class Unit {
       breaks_ = plant_->breakpoints_s();
       std::sort(breaks_.begin(), breaks_.end());
       t_s_ = start_s_;
+      grid_step_s_ = 0.0;
+      grid_steps_ = 0;
     }
     params_dirty_ = false;
   }
@@ -443,6 +454,8 @@ class Unit {
   std::unique_ptr<Integrator> integrator_;
   std::vector<double> x_;
   std::vector<double> breaks_;
+  double grid_step_s_ = 0.0, grid_start_s_ = 0.0;  // the current run of equal steps
+  std::uint64_t grid_steps_ = 0;
 };
 
 Unit* unit(fmi2Component c) { return static_cast<Unit*>(c); }

@@ -11,7 +11,7 @@ BUILD_DIR="${1:-build}"
 PACKAGES=(build-essential cmake pkg-config
           libeigen3-dev libboost-dev libtomlplusplus-dev libcli11-dev libfmt-dev nlohmann-json3-dev
           libgtest-dev libgmock-dev libbenchmark-dev gnuplot-nox libsundials-dev libnlopt-cxx-dev
-          clang libclang-rt-14-dev
+          clang libclang-rt-14-dev libminizip-dev libxml2-dev
           python3-numpy python3-scipy linux-perf valgrind time)
 
 missing=()

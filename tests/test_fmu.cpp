@@ -283,6 +283,8 @@ TEST_F(FmuTest, CoSimulationOfTheReducedPlantMatchesCatsSampledRun) {
     const Match m = compare(co, ref);
     std::cout << "[ measured ] " << controller << " reduced: max relative error " << m.text() << "\n";
     EXPECT_LE(m.worst(), 1e-9) << m.text();
+    // Measured: equal to the last bit (the same compiled cats code, the same steps and stops).
+    EXPECT_EQ(m.worst(), 0.0) << m.text();
   }
 }
 
@@ -319,6 +321,35 @@ TEST_F(FmuTest, CoSimulationOfTheRigMatchesCatsSampledRunToTheIntegratorToleranc
   EXPECT_LE(coarse, 1e-3);
   EXPECT_LE(fine, 1e-5);
   EXPECT_LE(fine, coarse / 10.0) << "the difference is the integrators' error: it must shrink with the tolerance";
+}
+
+// The rig's breakpoints (the directional valve's switch at the reversal, and the end of its
+// transition) inside one communication step: the plant stops and restarts its integrator at each,
+// so one step over both gives what three steps that end on them give.
+TEST_F(FmuTest, PlantStopsAtItsBreakpointsInsideACommunicationStep) {
+  const std::vector<std::string> sets = {"rig.circuit.reversal_time_s=0.05", "rig.circuit.directional_transition_s=0.02"};
+  std::vector<std::string> extra;
+  for (const auto& s : sets) extra.insert(extra.end(), {"--set", s});
+  const fmi::Fmu fmu(export_fmu(dir_, scenario_file("rig-reversal.toml").string(), "plant", "rig.fmu", extra), dir_.path() / "rig");
+  auto run = [&](const std::vector<double>& points) {
+    fmi::Instance p(fmu, "rig");
+    p.initialise();
+    for (std::size_t i = 0; i + 1 < points.size(); ++i) {
+      p.set("u", 1.0);
+      EXPECT_EQ(p.step(points[i], points[i + 1] - points[i]), fmi2OK) << p.log().all();
+    }
+    std::vector<double> x;
+    for (const auto& v : fmu.md.variables) {
+      if (v.name.rfind("state.", 0) == 0) x.push_back(p.get(v.name));
+    }
+    return x;
+  };
+  const std::vector<double> one = run({0.0, 0.1});
+  const std::vector<double> split = run({0.0, 0.05, 0.05 + 0.02, 0.1});
+  ASSERT_EQ(one.size(), split.size());
+  for (std::size_t i = 0; i < one.size(); ++i) {
+    EXPECT_NEAR(one[i], split[i], 1e-12 * std::max(1.0, std::abs(split[i]))) << fmu.md.variables[i].name;
+  }
 }
 
 // Two instances of one controller FMU (and of one plant FMU) in one process, in lockstep with
