@@ -6,6 +6,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdlib>
 #include <iostream>
 #include <map>
 #include <set>
@@ -145,6 +146,13 @@ TEST_F(FmuTest, ModelDescriptionFollowsTheStandard) {
     const test::TempDir unpacked;
     const std::vector<std::string> entries = fmi::unzip_to(file, unpacked.path());
     const fmi::ModelDescription md = fmi::read_model_description(unpacked.path() / "modelDescription.xml");
+    // The standard's schema is not part of cats (nor of Debian): with CATS_FMI2_SCHEMA set to a
+    // copy of fmi2ModelDescription.xsd (and its includes), xmllint validates against it too.
+    if (const char* xsd = std::getenv("CATS_FMI2_SCHEMA"); xsd != nullptr && *xsd != '\0') {
+      const auto lint = test::run_shell("xmllint --noout --schema " + test::shell_quote(xsd) + " " +
+                                        test::shell_quote((unpacked.path() / "modelDescription.xml").string()));
+      EXPECT_EQ(lint.status, 0) << lint.out;
+    }
     EXPECT_EQ(md.root.at("fmiVersion"), "2.0");
     EXPECT_FALSE(md.root.at("modelName").empty());
     // guid: "{8-4-4-4-12}" hex
