@@ -125,15 +125,23 @@ void cmd_export_fmu(const Options& o) {
   }
   const std::filesystem::path out = o.out;
   if (out.extension() != ".fmu") throw ScenarioError(fmt::format("--out {}: expected a file name ending in .fmu", o.out));
-  const Scenario sc = load_scenario(o.scenario, o.overrides, o.overlay_paths());
-  print_warnings(sc);
-  const std::string text = merged_scenario_toml(o.scenario, o.overrides, o.overlay_paths());
-  // What the units do not carry (docs/fmu.md): the master's own business, or not exported yet.
-  if (*unit == fmu::UnitKind::controller && sc.sim.mode != ControlMode::sampled) {
-    std::cerr << fmt::format("cats: note: the scenario runs continuous control; the controller FMU is its sampled law at "
-                             "control.sample_period_s = {} s\n",
-                             sc.sim.sample_period_s);
+  // The controller unit is the sampled law: its embedded scenario says so, so that the controller
+  // is validated for the sampled loop (ADRC's Euler observer needs ω_o·Ts < 2, PID's τ = 0 is
+  // allowed) in the FMU exactly as `cats run` would validate it.
+  std::vector<std::string> overrides = o.overrides;
+  if (*unit == fmu::UnitKind::controller) {
+    const Scenario as_given = load_scenario(o.scenario, o.overrides, o.overlay_paths());
+    if (as_given.sim.mode != ControlMode::sampled) {
+      std::cerr << fmt::format("cats: note: the scenario runs continuous control; the controller FMU is its sampled law "
+                               "at control.sample_period_s = {} s\n",
+                               as_given.sim.sample_period_s);
+      overrides.emplace_back("control.mode=\"sampled\"");
+    }
   }
+  const Scenario sc = load_scenario(o.scenario, overrides, o.overlay_paths());
+  print_warnings(sc);
+  const std::string text = merged_scenario_toml(o.scenario, overrides, o.overlay_paths());
+  // What the units do not carry (docs/fmu.md): the master's own business, or not exported yet.
   if (sc.sim.sampling.any()) {
     std::cerr << "cats: warning: the scenario's sampling effects (sensor noise and quantisation, DAC, delay) are not in the "
                  "FMUs: model them in the master\n";

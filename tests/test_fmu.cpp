@@ -269,6 +269,51 @@ TEST_F(FmuTest, BinaryNeedsOnlyLibcLibmAndTheLoaderAndExportsOnlyFmi2) {
 #endif
 }
 
+// What the FMU embeds: every shipped scenario, merged and read back, has every number as it was.
+TEST_F(FmuTest, MergedScenarioReadsBackToTheSameNumbers) {
+  for (const auto& entry : std::filesystem::directory_iterator(std::filesystem::path(CATS_SOURCE_DIR) / "scenarios")) {
+    if (entry.path().extension() != ".toml") continue;
+    SCOPED_TRACE(entry.path().filename().string());
+    const std::filesystem::path merged = dir_.path() / entry.path().filename();
+    {
+      std::ofstream(merged) << merged_scenario_toml(entry.path());
+    }
+    const auto a = scenario_numbers(entry.path()), b = scenario_numbers(merged);
+    ASSERT_EQ(a.size(), b.size());
+    for (std::size_t i = 0; i < a.size(); ++i) {
+      EXPECT_EQ(a[i].section + "." + a[i].key, b[i].section + "." + b[i].key);
+      EXPECT_EQ(a[i].value, b[i].value) << a[i].section << "." << a[i].key;
+    }
+  }
+}
+
+// Bad input: exit 2 with the reason, and an FMU already at --out is left as it was.
+TEST_F(FmuTest, ExportRefusesBadInputAndLeavesAnExistingFmuAlone) {
+  const auto good = export_fmu(dir_, scenario_file("paper.toml").string(), "plant", "plant.fmu", kSampled);
+  const std::string before = test::read_text(good);
+  auto cli = [&](const std::string& args) {
+    return test::run_shell(test::shell_quote(CATS_CLI) + " export fmu " + test::shell_quote(scenario_file("paper.toml").string()) +
+                           " " + args);
+  };
+  const auto bad_key = cli("--unit plant --set plant.bulk_modulus_pa=-1 --out " + test::shell_quote(good.string()));
+  EXPECT_EQ(bad_key.status, 2) << bad_key.out;
+  EXPECT_NE(bad_key.out.find("bulk_modulus_pa"), std::string::npos) << bad_key.out;
+  EXPECT_EQ(test::read_text(good), before);
+  const auto bad_name = cli("--unit controller --controller nosuch --out " + test::shell_quote(good.string()));
+  EXPECT_EQ(bad_name.status, 2) << bad_name.out;
+  EXPECT_NE(bad_name.out.find("nosuch"), std::string::npos) << bad_name.out;
+  const auto bad_out = cli("--unit plant --out " + test::shell_quote((dir_.path() / "plant.zip").string()));
+  EXPECT_EQ(bad_out.status, 2) << bad_out.out;
+  EXPECT_EQ(test::read_text(good), before);
+  // A continuous-control scenario gives the sampled law, validated for the sampled loop.
+  const auto cont = export_fmu(dir_, scenario_file("paper.toml").string(), "controller", "cont.fmu");
+  const test::TempDir unpacked;
+  fmi::unzip_to(cont, unpacked.path());
+  EXPECT_NE(test::read_text(unpacked.path() / "resources" / "scenario.toml").find("mode = \"sampled\""), std::string::npos);
+  // The same input gives the same file (fixed zip timestamps, GUID from the content).
+  EXPECT_EQ(test::read_text(export_fmu(dir_, scenario_file("paper.toml").string(), "plant", "again.fmu", kSampled)), before);
+}
+
 // The acceptance test of issue 13: the co-simulation of the reduced plant matches cats' sampled
 // run to 1e-9 of each signal's peak, for every built-in controller.
 TEST_F(FmuTest, CoSimulationOfTheReducedPlantMatchesCatsSampledRun) {

@@ -84,8 +84,8 @@ struct Scenario {
 
 // The scenario file with its overlays and overrides merged (as load_scenario reads them), as one
 // TOML text that load_scenario reads back into the same scenario: what `cats export fmu` embeds.
-// Every value keeps its full precision (toml++ writes the shortest text that reads back to the
-// same double). Throws ScenarioError as load_scenario does, and for a csv signal (its file is
+// Every value keeps its full precision (toml++ writes 17 significant digits, which read back to
+// the same double); comments and the file's order of keys are not kept. Throws ScenarioError as load_scenario does, and for a csv signal (its file is
 // not part of the text).
 [[nodiscard]] std::string merged_scenario_toml(const std::filesystem::path& file,
                                                const std::vector<std::string>& overrides = {},
