@@ -51,12 +51,20 @@ struct FmiError : std::runtime_error {
 };
 
 // The plant under the command held over a step: a pure right-hand side for cats' integrators.
+// The plant under the command and the extra load torque held over a step: a pure right-hand
+// side for cats' integrators. Without an extra load it is the plant's own derivative(), the one
+// cats' sampled loop integrates.
 struct HeldPlant final : OdeSystem {
   const Plant* plant = nullptr;
   double u_v = 0.0;
+  PlantCondition condition;  // only extra_load_torque_nm is ever set
   [[nodiscard]] std::size_t size() const noexcept override { return plant->state_size(); }
   void rhs(double t_s, std::span<const double> z, std::span<double> dz) const noexcept override {
-    plant->derivative(t_s, z, u_v, dz);
+    if (condition.extra_load_torque_nm != 0.0) {
+      plant->conditioned_derivative(t_s, z, u_v, condition, dz);
+    } else {
+      plant->derivative(t_s, z, u_v, dz);
+    }
   }
 };
 
@@ -112,6 +120,9 @@ class Unit {
     if (guid == nullptr || desc_.guid != guid) {
       throw FmiError(fmt::format("fmuGUID '{}' is not this FMU's {} (modelDescription.xml and binary disagree)",
                                  guid != nullptr ? guid : "(null)", desc_.guid));
+    }
+    for (const Variable& v : desc_.variables) {
+      if (v.role == Role::extra_load) extra_load_vr_ = v.value_reference;
     }
     reset_values();
   }
@@ -254,7 +265,13 @@ class Unit {
         return m[v.index];
       }
       case Role::plant_state: outputs_ready(v.name); return x_[v.index];
-      case Role::load_torque: outputs_ready(v.name); return plant_->load_torque_nm(t_s_);
+      case Role::extra_load: return values_[v.value_reference];
+      case Role::load_torque: {
+        outputs_ready(v.name);
+        PlantCondition c;
+        c.extra_load_torque_nm = values_[extra_load_vr_];
+        return plant_->conditioned_load_torque_nm(t_s_, c);
+      }
     }
     return 0.0;
   }
@@ -395,8 +412,11 @@ class Unit {
 
   fmi2Status plant_step(double t_end_s) {
     const double u = values_[0];
+    const double extra = values_[extra_load_vr_];
     if (!std::isfinite(u)) throw FmiError(fmt::format("fmi2DoStep: input u = {} is not finite", u));
+    if (!std::isfinite(extra)) throw FmiError(fmt::format("fmi2DoStep: input extra_load_torque = {} is not finite", extra));
     system_.u_v = u;
+    system_.condition.extra_load_torque_nm = extra;
     const double eps = 1e-9 * (t_end_s - t_s_);
     // From t to t_end, stopping and restarting at every breakpoint inside (cats' scheduler).
     while (t_s_ < t_end_s) {
@@ -454,6 +474,7 @@ class Unit {
   std::unique_ptr<Integrator> integrator_;
   std::vector<double> x_;
   std::vector<double> breaks_;
+  std::size_t extra_load_vr_ = 0;
   double grid_step_s_ = 0.0, grid_start_s_ = 0.0;  // the current run of equal steps
   std::uint64_t grid_steps_ = 0;
 };

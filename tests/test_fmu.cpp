@@ -30,7 +30,10 @@ std::filesystem::path export_fmu(const test::TempDir& dir, const std::string& sc
   const std::filesystem::path out = dir.path() / leaf;
   std::string cmd = test::shell_quote(CATS_CLI) + " export fmu " + test::shell_quote(scenario) + " --unit " + unit + " --out " +
                     test::shell_quote(out.string());
-  for (const std::string& e : extra) cmd += " " + test::shell_quote(e);
+  for (const std::string& e : extra) {
+    cmd += ' ';
+    cmd += test::shell_quote(e);
+  }
   const test::ShellOutcome o = test::run_shell(cmd);
   if (o.status != 0) throw std::runtime_error("cats export fmu failed: " + o.out);
   return out;
@@ -403,6 +406,36 @@ TEST_F(FmuTest, PlantStopsAtItsBreakpointsInsideACommunicationStep) {
   for (std::size_t i = 0; i < one.size(); ++i) {
     EXPECT_NEAR(one[i], split[i], 1e-12 * std::max(1.0, std::abs(split[i]))) << fmu.md.variables[i].name;
   }
+}
+
+// The plant's extra load torque input: a constant load F1 plus an extra L·(F2 − F1) is the
+// constant load F2.
+TEST_F(FmuTest, ExtraLoadTorqueInputAddsToTheScenarioLoad) {
+  const double lever_m = 5.0, f1 = 1e5, f2 = 3e5;
+  auto plant_fmu = [&](double f, const std::string& leaf) {
+    return export_fmu(dir_, scenario_file("paper.toml").string(), "plant", leaf + ".fmu",
+                      {"--set", "load.type=\"constant\"", "--set", "load.value_n=" + std::to_string(f), "--set",
+                       "load.lever_arm_m=" + std::to_string(lever_m)});
+  };
+  const fmi::Fmu a_fmu(plant_fmu(f1, "a"), dir_.path() / "a");
+  const fmi::Fmu b_fmu(plant_fmu(f2, "b"), dir_.path() / "b");
+  EXPECT_EQ(a_fmu.md.output_dependencies.at(static_cast<int>(a_fmu.md.vr("load_torque") + 1)),
+            std::to_string(a_fmu.md.vr("extra_load_torque") + 1));
+  auto run = [&](const fmi::Fmu& fmu, double extra_nm) {
+    fmi::Instance p(fmu, "p");
+    p.initialise();
+    EXPECT_EQ(p.set("extra_load_torque", extra_nm), fmi2OK);
+    const double torque = p.get("load_torque");
+    for (int k = 0; k < 200; ++k) {
+      p.set("u", 0.5);
+      EXPECT_EQ(p.step(k * 1e-3, 1e-3), fmi2OK) << p.log().all();
+    }
+    return std::vector<double>{torque, p.get("state.x_m"), p.get("state.v_mps"), p.get("state.p1_pa")};
+  };
+  const auto a = run(a_fmu, lever_m * (f2 - f1)), b = run(b_fmu, 0.0), a0 = run(a_fmu, 0.0);
+  EXPECT_DOUBLE_EQ(a[0], lever_m * f2);
+  for (std::size_t i = 0; i < a.size(); ++i) EXPECT_NEAR(a[i], b[i], 1e-9 * std::max(std::abs(b[i]), 1e-9)) << i;
+  EXPECT_GT(std::abs(a0[1] - b[1]), 1e3 * 1e-9 * std::abs(b[1])) << "the extra load must matter";
 }
 
 // Two instances of one controller FMU (and of one plant FMU) in one process, in lockstep with

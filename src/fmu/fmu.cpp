@@ -224,13 +224,15 @@ Description describe(const std::filesystem::path& scenario_file, std::string_vie
     d.model_identifier = identifier(fmt::format("cats_plant_{}", sc.plant_model));
     const std::unique_ptr<Plant> plant = make_plant(sc);
     add(d, io("u", C::input, V::continuous, Role::command, 0, "V", "valve command, held over each communication step"));
+    add(d, io("extra_load_torque", C::input, V::continuous, Role::extra_load, 0, "N.m",
+              "load torque added to the scenario's, held over each communication step (+ resists the active cylinders)"));
     const std::array<const char*, 4> y{"x", "v", "p1", "p2"};
     const std::array<const char*, 4> y_unit{"m", "m/s", "Pa", "Pa"};
     const std::array<const char*, 4> y_doc{"sensor: active cylinder displacement x1", "sensor: active cylinder velocity x2",
                                            "sensor: active rod-less chamber pressure x3", "sensor: passive rod-less chamber pressure P2"};
     for (std::size_t i = 0; i < 4; ++i) add(d, io(y[i], C::output, V::continuous, Role::sensor, i, y_unit[i], y_doc[i]));
     add(d, io("load_torque", C::output, V::continuous, Role::load_torque, 0, "N.m",
-              "the scenario's load torque on the drive box (never shown to a controller)"));
+              "the load torque on the drive box, the scenario's plus extra_load_torque (never shown to a controller)"));
     const auto names = plant->state_names();
     for (std::size_t i = 0; i < names.size(); ++i) {
       add(d, io(fmt::format("state.{}", names[i]), C::output, V::continuous, Role::plant_state, i, "", "true plant state"));
@@ -313,10 +315,16 @@ std::string model_description_xml(const Description& d) {
   std::string outputs;
   for (const Variable& v : d.variables) {
     if (v.causality != Causality::output) continue;
-    // u depends directly on every input; the memory and the plant's outputs on none (they change
-    // in doStep only).
-    const bool feedthrough = v.role == Role::command;
-    outputs += fmt::format("      <Unknown index=\"{}\" dependencies=\"{}\"/>\n", v.value_reference + 1, feedthrough ? inputs : "");
+    // The controller's u depends directly on every input, the plant's load torque on the extra
+    // load; the memory and the plant's other outputs on none (they change in doStep only).
+    std::string depends;
+    if (v.role == Role::command) depends = inputs;
+    if (v.role == Role::load_torque) {
+      for (const Variable& in : d.variables) {
+        if (in.role == Role::extra_load) depends = fmt::format("{}", in.value_reference + 1);
+      }
+    }
+    outputs += fmt::format("      <Unknown index=\"{}\" dependencies=\"{}\"/>\n", v.value_reference + 1, depends);
   }
   x += outputs;
   x += "    </Outputs>\n    <InitialUnknowns>\n";

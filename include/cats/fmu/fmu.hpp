@@ -10,7 +10,8 @@
 //    with direct feedthrough (u_k = f(memory_k, y_k, r_k), as cats' sampled loop with no delay);
 //    doStep(t_k, Ts) then advances the memory to t_k + Ts.
 //  - plant: the scenario's plant (reduced or rig) with its own integrator, the scenario's load
-//    profile inside; input u held over each step; outputs the sensors and the true state.
+//    profile inside; inputs u and an extra load torque held over each step; outputs the sensors
+//    and the true state.
 #include <cstdint>
 #include <filesystem>
 #include <string>
@@ -36,7 +37,8 @@ enum class Role {
   memory,             // controller output: memory state `index`
   sensor,             // plant output: index 0..3 = measured x, v, p1, p2
   plant_state,        // plant output: true state `index`
-  load_torque,        // plant output: the load torque
+  load_torque,        // plant output: the load torque (the scenario's plus extra_load)
+  extra_load,         // plant input: a load torque added to the scenario's
   scenario_number,    // parameter: a real-valued scenario key (key), applied as a --set override
   scenario_reference, // Boolean parameter: the controller reads the scenario's reference, not its inputs
 };
