@@ -438,6 +438,40 @@ TEST_F(FmuTest, ExtraLoadTorqueInputAddsToTheScenarioLoad) {
   EXPECT_GT(std::abs(a0[1] - b[1]), 1e3 * 1e-9 * std::abs(b[1])) << "the extra load must matter";
 }
 
+// scenario_reference = true: the controller reads the scenario's reference at each sample, the
+// same values a master gives through x_d … j_d (a sine: every derivative is used).
+TEST_F(FmuTest, ScenarioReferenceEqualsTheReferenceGivenAsInputs) {
+  const std::size_t steps = 500;
+  const Scenario sc = load_scenario(scenario_file("sine-tracking.toml"), {"control.mode=\"sampled\""});
+  const fmi::Fmu ctl_fmu(export_fmu(dir_, scenario_file("sine-tracking.toml").string(), "controller", "ctl.fmu", kSampled),
+                         dir_.path() / "ctl");
+  const fmi::Fmu plant_fmu(export_fmu(dir_, scenario_file("sine-tracking.toml").string(), "plant", "plant.fmu", kSampled),
+                           dir_.path() / "plant");
+  fmi::Instance given(ctl_fmu, "given"), inside(ctl_fmu, "inside"), plant(plant_fmu, "plant");
+  const fmi2ValueReference flag = ctl_fmu.md.vr("scenario_reference");
+  const fmi2Boolean on = fmi2True;
+  ASSERT_EQ(inside.api().set_boolean(inside.get(), &flag, 1, &on), fmi2OK);
+  for (auto* i : {&given, &inside, &plant}) i->initialise();
+  const fmi2Boolean off = fmi2False;
+  EXPECT_EQ(inside.api().set_boolean(inside.get(), &flag, 1, &off), fmi2Error) << "fixed after initialisation";
+  for (std::size_t k = 0; k < steps; ++k) {
+    const double t = static_cast<double>(k) * sc.sim.sample_period_s;
+    const Reference r = reference_at(sc.reference_m, t);
+    for (const char* y : {"x", "v", "p1", "p2"}) {
+      given.set(y, plant.get(y));
+      inside.set(y, plant.get(y));
+    }
+    given.set("x_d", r.x_m);
+    given.set("v_d", r.v_mps);
+    given.set("a_d", r.a_mps2);
+    given.set("j_d", r.j_mps3);
+    const double u = given.get("u");
+    ASSERT_EQ(inside.get("u"), u) << "sample " << k;
+    plant.set("u", u);
+    for (auto* i : {&given, &inside, &plant}) ASSERT_EQ(i->step(t, sc.sim.sample_period_s), fmi2OK);
+  }
+}
+
 // Two instances of one controller FMU (and of one plant FMU) in one process, in lockstep with
 // different gains: each gives what it gives alone.
 TEST_F(FmuTest, TwoInstancesOfOneFmuDoNotShareState) {
