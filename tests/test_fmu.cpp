@@ -313,6 +313,14 @@ TEST_F(FmuTest, ExportRefusesBadInputAndLeavesAnExistingFmuAlone) {
   const test::TempDir unpacked;
   fmi::unzip_to(cont, unpacked.path());
   EXPECT_NE(test::read_text(unpacked.path() / "resources" / "scenario.toml").find("mode = \"sampled\""), std::string::npos);
+  // An overlay (cats tune's tuned.toml) gives the parameters' start values.
+  const std::filesystem::path overlay = dir_.path() / "tuned.toml";
+  std::ofstream(overlay) << "[pid]\nkp_v_per_m = 3125.5\n";
+  const auto tuned = export_fmu(dir_, scenario_file("paper.toml").string(), "controller", "tuned.fmu",
+                                {"--controller", "pid", "--overlay", overlay.string()});
+  const test::TempDir tuned_dir;
+  fmi::unzip_to(tuned, tuned_dir.path());
+  EXPECT_EQ(fmi::read_model_description(tuned_dir.path() / "modelDescription.xml").var("pid.kp_v_per_m").start, "3125.5");
   // The same input gives the same file (fixed zip timestamps, GUID from the content).
   EXPECT_EQ(test::read_text(export_fmu(dir_, scenario_file("paper.toml").string(), "plant", "again.fmu", kSampled)), before);
 }
