@@ -100,6 +100,16 @@ std::filesystem::path resource_dir(const char* uri) {
   return path;
 }
 
+// The logger's message is a printf format string: every '%' of ours is written "%%".
+std::string as_format(const std::string& message) {
+  std::string text;
+  for (const char c : message) {
+    text += c;
+    if (c == '%') text += '%';
+  }
+  return text;
+}
+
 // value in TOML syntax, reading back to the same double.
 std::string toml_number(double v) {
   std::string s = fmt::format("{}", v);
@@ -131,10 +141,7 @@ class Unit {
     if (callbacks_.logger == nullptr) return;
     if (!logging_ && status == fmi2OK) return;
     try {
-      // The message is the logger's format string: '%' must not start a conversion.
-      std::string text;
-      for (const char c : message) text += c == '%' ? std::string("%%") : std::string(1, c);
-      callbacks_.logger(callbacks_.componentEnvironment, name_.c_str(), status, category, text.c_str());
+      callbacks_.logger(callbacks_.componentEnvironment, name_.c_str(), status, category, as_format(message).c_str());
     } catch (...) {
     }
   }
@@ -520,9 +527,8 @@ CATS_FMI_EXPORT fmi2Component fmi2Instantiate(fmi2String name, fmi2Type type, fm
   // Before an instance exists errors go straight to the logger.
   auto fail = [&](const std::string& message) -> fmi2Component {
     if (callbacks != nullptr && callbacks->logger != nullptr) {
-      std::string text;
-      for (const char c : message) text += c == '%' ? std::string("%%") : std::string(1, c);
-      callbacks->logger(callbacks->componentEnvironment, name != nullptr ? name : "", fmi2Error, "logStatusError", text.c_str());
+      callbacks->logger(callbacks->componentEnvironment, name != nullptr ? name : "", fmi2Error, "logStatusError",
+                        as_format(message).c_str());
     }
     return nullptr;
   };

@@ -530,6 +530,11 @@ TEST_F(FmuTest, ErrorPathsFollowTheStandard) {
     EXPECT_EQ(c.get(), nullptr);
     EXPECT_NE(c.log().all().find("fmuGUID"), std::string::npos) << c.log().all();
   }
+  {  // a message with '%' in it reaches the (printf-style) logger as text
+    fmi::Instance c(ctl_fmu, "percent", "{%s%n%s}");
+    EXPECT_EQ(c.get(), nullptr);
+    EXPECT_NE(c.log().all().find("'{%s%n%s}'"), std::string::npos) << c.log().all();
+  }
   fmi::Instance c(ctl_fmu, "c");
   ASSERT_NE(c.get(), nullptr);
   // Out of sequence: a step before initialisation, an output before initialisation.
