@@ -32,7 +32,8 @@ void register_tune(CLI::App& app);
 void register_fit(CLI::App& app);
 // `cats export` (cmd_export.cpp) and its targets, each registered under it.
 void register_export(CLI::App& app);
-void register_export_c(CLI::App& export_cmd);  // cmd_export_c.cpp
+void register_export_c(CLI::App& export_cmd);    // cmd_export_c.cpp
+void register_export_fmu(CLI::App& export_cmd);  // cmd_export_fmu.cpp
 
 // The exit status the process returns; a command sets it.
 int& exit_status();
