@@ -3,7 +3,9 @@
 # library, command, tests, examples and benchmarks).
 # Usage: bash scripts/setup.sh [BUILD_DIR | --packages-only]
 # clang and libclang-rt-14-dev (libFuzzer, ASan and UBSan runtimes) are for the sanitizer and fuzz
-# job of scripts/test.sh; python3-scipy, linux-perf, valgrind and time for bench/ (vs-scipy, targets.sh).
+# job of scripts/test.sh; python3-scipy, linux-perf, valgrind and time for bench/ (vs-scipy, targets.sh);
+# pybind11-dev, python3-dev, python3-pandas and python3-pytest for the Python module and its tests
+# (CATS_BUILD_PYTHON, docs/python.md), python3-matplotlib for examples/python.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 BUILD_DIR="${1:-build}"
@@ -12,7 +14,8 @@ PACKAGES=(build-essential cmake pkg-config
           libeigen3-dev libboost-dev libtomlplusplus-dev libcli11-dev libfmt-dev nlohmann-json3-dev
           libgtest-dev libgmock-dev libbenchmark-dev gnuplot-nox libsundials-dev libnlopt-cxx-dev
           clang libclang-rt-14-dev
-          python3-numpy python3-scipy linux-perf valgrind time)
+          python3-numpy python3-scipy linux-perf valgrind time
+          pybind11-dev python3-dev python3-pandas python3-pytest python3-matplotlib)
 
 missing=()
 for p in "${PACKAGES[@]}"; do
@@ -27,5 +30,5 @@ if ((${#missing[@]})); then
 fi
 
 if [ "$BUILD_DIR" = "--packages-only" ]; then exit 0; fi
-cmake -S . -B "$BUILD_DIR" -DCMAKE_BUILD_TYPE=Release
+cmake -S . -B "$BUILD_DIR" -DCMAKE_BUILD_TYPE=Release -DCATS_BUILD_PYTHON=ON
 cmake --build "$BUILD_DIR" -j"$(nproc)"

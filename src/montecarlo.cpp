@@ -298,9 +298,8 @@ bool is_controller_key(std::string_view key) {
   return std::find(names.begin(), names.end(), key.substr(0, key.find('.'))) != names.end();
 }
 
-Scenario load_perturbed_scenario(const std::filesystem::path& file, const std::vector<std::string>& overrides,
-                                 const std::vector<std::string>& perturbations,
-                                 const std::vector<std::filesystem::path>& overlays) {
+Scenario load_perturbed_scenario(const ScenarioLoader& load, const std::vector<std::string>& overrides,
+                                 const std::vector<std::string>& perturbations) {
   std::vector<std::string> all = overrides, nominal = overrides;
   bool plant_side = false;
   for (const std::string& p : perturbations) {
@@ -311,9 +310,16 @@ Scenario load_perturbed_scenario(const std::filesystem::path& file, const std::v
       plant_side = true;
     }
   }
-  Scenario sc = load_scenario(file, all, overlays);
-  if (plant_side) sc.controller_params = load_scenario(file, nominal, overlays).controller_params;
+  Scenario sc = load(all);
+  if (plant_side) sc.controller_params = load(nominal).controller_params;
   return sc;
+}
+
+Scenario load_perturbed_scenario(const std::filesystem::path& file, const std::vector<std::string>& overrides,
+                                 const std::vector<std::string>& perturbations,
+                                 const std::vector<std::filesystem::path>& overlays) {
+  return load_perturbed_scenario([&](const std::vector<std::string>& o) { return load_scenario(file, o, overlays); },
+                                 overrides, perturbations);
 }
 
 }  // namespace cats

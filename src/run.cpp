@@ -5,8 +5,14 @@
 namespace cats {
 
 RunOutput run_scenario(const Scenario& scenario, const std::string& controller, const RunOptions& options) {
-  const auto plant = make_plant(scenario);
   const auto ctrl = make_controller(scenario, controller);
+  RunOutput out = run_scenario(scenario, *ctrl, options);
+  out.controller = controller;
+  return out;
+}
+
+RunOutput run_scenario(const Scenario& scenario, const Controller& ctrl, const RunOptions& options) {
+  const auto plant = make_plant(scenario);
   SpecContext context{scenario.reduced.tank_pressure_pa, scenario.reduced.supply_pressure_pa, true, 0.0,
                       scenario.sim.duration_s};
   MetricsAccumulator metrics(scenario.sim);
@@ -19,8 +25,8 @@ RunOutput run_scenario(const Scenario& scenario, const std::string& controller, 
                                                                  std::numeric_limits<double>::quiet_NaN()));
   if (!scenario.sim.faults.empty()) rows.add(fault_metrics);
   RunOutput out;
-  out.controller = controller;
-  out.result = simulate(*plant, *ctrl, scenario.reference_m, scenario.sim, rows, options.progress);
+  out.controller = std::string(ctrl.name());
+  out.result = simulate(*plant, ctrl, scenario.reference_m, scenario.sim, rows, options.progress);
   if (options.keep_trajectory) out.result.trajectory = std::move(recorder.trajectory());
   out.metrics = metrics.metrics();
   for (auto& m : fault_metrics.metrics()) out.metrics.push_back(std::move(m));

@@ -22,6 +22,7 @@
 #include <array>
 #include <cstdint>
 #include <filesystem>
+#include <functional>
 #include <string>
 #include <string_view>
 #include <vector>
@@ -110,5 +111,9 @@ void check_draws(const MonteCarloSpec& spec, const std::vector<std::vector<doubl
 [[nodiscard]] Scenario load_perturbed_scenario(const std::filesystem::path& file, const std::vector<std::string>& overrides,
                                                const std::vector<std::string>& perturbations,
                                                const std::vector<std::filesystem::path>& overlays = {});
+// The same for a scenario that load(overrides) reads (e.g. from TOML text, load_scenario_text).
+using ScenarioLoader = std::function<Scenario(const std::vector<std::string>& overrides)>;
+[[nodiscard]] Scenario load_perturbed_scenario(const ScenarioLoader& load, const std::vector<std::string>& overrides,
+                                               const std::vector<std::string>& perturbations);
 
 }  // namespace cats

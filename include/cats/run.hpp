@@ -30,6 +30,10 @@ struct RunOptions {
                                      const RunOptions& options);
 [[nodiscard]] RunOutput run_scenario(const Scenario& scenario, const std::string& controller,
                                      const ProgressFn& progress = {});
+// The same with a controller built elsewhere (not from the registry: e.g. the Python module's
+// controller written in Python); RunOutput::controller is its name().
+[[nodiscard]] RunOutput run_scenario(const Scenario& scenario, const Controller& controller,
+                                     const RunOptions& options);
 
 // `cats compare` without its files: the scenario under each controller, in order. Every name is
 // checked (ScenarioError for an unknown one) before anything runs.

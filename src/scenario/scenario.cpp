@@ -173,15 +173,18 @@ Scenario read_scenario(const toml::table& root, const std::filesystem::path& fil
 namespace {
 
 // A TOML file (scenario or overlay) as a table whose nodes know their file and line.
-toml::table parse_toml_file(const std::filesystem::path& file, std::string_view what) {
-  const std::string fname = file.string();
-  const std::string text = detail::read_input_file(file, what, detail::kMaxScenarioBytes);
+toml::table parse_toml_text(std::string_view text, const std::string& fname) {
   detail::check_toml_text(text, fname);
   try {
     return toml::parse(text, fname);
   } catch (const toml::parse_error& e) {
     throw ScenarioError(fmt::format("{}:{}: TOML syntax error: {}", fname, e.source().begin.line, e.description()));
   }
+}
+
+toml::table parse_toml_file(const std::filesystem::path& file, std::string_view what) {
+  const std::string fname = file.string();
+  return parse_toml_text(detail::read_input_file(file, what, detail::kMaxScenarioBytes), fname);
 }
 
 // Merges an overlay into the scenario: a table into a table key by key, anything else (a value,
@@ -199,14 +202,20 @@ void merge_overlay(toml::table& into, toml::table& from) {
 }
 
 // The scenario file, then each overlay merged in, then each --set.
-toml::table parse_with_overrides(const std::filesystem::path& file, const std::vector<std::string>& overrides,
-                                 const std::vector<std::filesystem::path>& overlays = {}) {
-  toml::table root = parse_toml_file(file, "scenario");
+// root, then each overlay merged in, then each --set.
+void apply_overlays_and_overrides(toml::table& root, const std::vector<std::string>& overrides,
+                                  const std::vector<std::filesystem::path>& overlays) {
   for (const auto& o : overlays) {
     toml::table overlay = parse_toml_file(o, "overlay");
     merge_overlay(root, overlay);
   }
   for (const std::string& o : overrides) apply_override(root, o);
+}
+
+toml::table parse_with_overrides(const std::filesystem::path& file, const std::vector<std::string>& overrides,
+                                 const std::vector<std::filesystem::path>& overlays = {}) {
+  toml::table root = parse_toml_file(file, "scenario");
+  apply_overlays_and_overrides(root, overrides, overlays);
   return root;
 }
 
@@ -215,6 +224,18 @@ toml::table parse_with_overrides(const std::filesystem::path& file, const std::v
 Scenario load_scenario(const std::filesystem::path& file, const std::vector<std::string>& overrides,
                        const std::vector<std::filesystem::path>& overlays) {
   return read_scenario(parse_with_overrides(file, overrides, overlays), file);
+}
+
+Scenario load_scenario_text(std::string_view text, const std::filesystem::path& file,
+                            const std::vector<std::string>& overrides,
+                            const std::vector<std::filesystem::path>& overlays) {
+  if (text.size() > detail::kMaxScenarioBytes) {
+    throw ScenarioError(fmt::format("{}: scenario text is {} bytes, more than the {} a scenario may have", file.string(),
+                                    text.size(), detail::kMaxScenarioBytes));
+  }
+  toml::table root = parse_toml_text(text, file.string());
+  apply_overlays_and_overrides(root, overrides, overlays);
+  return read_scenario(root, file);
 }
 
 std::vector<NumericKeyValue> scenario_numbers(const std::filesystem::path& file, const std::vector<std::string>& overrides) {

@@ -82,6 +82,14 @@ struct Scenario {
                                      const std::vector<std::string>& overrides = {},
                                      const std::vector<std::filesystem::path>& overlays = {});
 
+// The same for a scenario given as TOML text (the Python module's cats.loads): `file` names it in
+// messages ("file:line: section.key: …"), gives the scenario its default name (its stem) and is
+// the folder relative paths in it ([load] type = "csv") start from (none, relative to the working
+// directory, for a bare name such as "<string>"). Text longer than a scenario file may be is an error.
+[[nodiscard]] Scenario load_scenario_text(std::string_view text, const std::filesystem::path& file,
+                                          const std::vector<std::string>& overrides = {},
+                                          const std::vector<std::filesystem::path>& overlays = {});
+
 // A real-valued key of a scenario with the value the scenario gives it (its file, --set, or the
 // default, derived defaults included) and its range.
 struct NumericKeyValue {
