@@ -33,10 +33,10 @@ foreach(f ${CATS_PYTHON_FILES})
                      COMMAND ${CMAKE_COMMAND} -E copy_if_different ${f} ${CATS_PYTHON_PACKAGE_DIR}/${n})
 endforeach()
 
-# lib/python3.X/dist-packages below the prefix: on Debian, /usr/local/lib/python3.11/dist-packages
-# is on /usr/bin/python3's path.
+# lib/python3.X/dist-packages below the prefix (not CMAKE_INSTALL_LIBDIR, which is multiarch for
+# /usr): on Debian, /usr/local/lib/python3.11/dist-packages is on /usr/bin/python3's path.
 set(CATS_PYTHON_INSTALL_DIR
-    ${CMAKE_INSTALL_LIBDIR}/python${Python_VERSION_MAJOR}.${Python_VERSION_MINOR}/dist-packages
+    lib/python${Python_VERSION_MAJOR}.${Python_VERSION_MINOR}/dist-packages
     CACHE STRING "Where cmake --install puts the cats package (relative to the prefix, or absolute)")
 install(TARGETS cats_python LIBRARY DESTINATION ${CATS_PYTHON_INSTALL_DIR}/cats)
 install(FILES ${CATS_PYTHON_FILES} DESTINATION ${CATS_PYTHON_INSTALL_DIR}/cats)
@@ -46,5 +46,5 @@ if(CATS_BUILD_TESTS)
            COMMAND ${Python_EXECUTABLE} -m pytest -q -p no:cacheprovider ${CMAKE_CURRENT_SOURCE_DIR}/tests)
   set_tests_properties(python_pytest PROPERTIES
     TIMEOUT 600 LABELS python
-    ENVIRONMENT "PYTHONPATH=${PROJECT_BINARY_DIR}/python;CATS_BIN=$<TARGET_FILE:cats_cli>;CATS_SOURCE_DIR=${PROJECT_SOURCE_DIR};PYTHONDONTWRITEBYTECODE=1")
+    ENVIRONMENT "PYTHONPATH=${PROJECT_BINARY_DIR}/python;CATS_BIN=$<TARGET_FILE:cats_cli>;CATS_SOURCE_DIR=${PROJECT_SOURCE_DIR};CATS_BUILD_DIR=${PROJECT_BINARY_DIR};CATS_PYTHON_INSTALL_DIR=${CATS_PYTHON_INSTALL_DIR};CMAKE_COMMAND=${CMAKE_COMMAND};PYTHONDONTWRITEBYTECODE=1")
 endif()

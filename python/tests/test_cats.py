@@ -351,3 +351,33 @@ def test_a_python_controllers_signals_are_columns():
     assert run.column_names[-1] == "e_m"
     # The controller sees the sensors (1 µm steps, 0.2 µm noise); error_m is the true x − x_d.
     assert np.all(np.isfinite(run["e_m"])) and np.allclose(run["e_m"], -run["error_m"], rtol=0, atol=3e-6)
+
+
+# --- The example and the install ---------------------------------------------------------------------
+
+def test_the_example_prints_the_cli_comparison_table(tmp_path):
+    """examples/python/paper.py's table is `cats compare`'s but for the wall times."""
+    status, out, err = cli("compare", PAPER, "--out", tmp_path / "c", "--no-figures")
+    assert status == 0, err
+    p = subprocess.run([sys.executable, SRC / "examples" / "python" / "paper.py", PAPER, "--no-figures"],
+                       capture_output=True, text=True, timeout=300, env=dict(os.environ))
+    assert p.returncode == 0, p.stderr
+    keep = lambda text: [l for l in text.splitlines()
+                         if not l.startswith(("wall time", "results in", "runs ", "figure"))]
+    assert keep(p.stdout) == keep(out)
+
+
+def test_cmake_install_gives_an_importable_package(tmp_path):
+    build, cmake = os.environ.get("CATS_BUILD_DIR"), os.environ.get("CMAKE_COMMAND")
+    if not build or not cmake:
+        pytest.skip("needs CATS_BUILD_DIR and CMAKE_COMMAND (ctest sets them)")
+    prefix = tmp_path / "prefix"
+    p = subprocess.run([cmake, "--install", build, "--prefix", prefix], capture_output=True, text=True, timeout=300)
+    assert p.returncode == 0, p.stdout + p.stderr
+    site = prefix / os.environ["CATS_PYTHON_INSTALL_DIR"]
+    code = "import cats; print(cats.__file__); print(cats.run(%r, 'pid', set=['scenario.duration_s=0.1']).complete)" % str(PAPER)
+    env = dict(os.environ, PYTHONPATH=str(site))
+    q = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, cwd=tmp_path, env=env, timeout=60)
+    assert q.returncode == 0, q.stderr
+    where, complete = q.stdout.split()
+    assert pathlib.Path(where).resolve().is_relative_to(site.resolve()) and complete == "True"
