@@ -5,7 +5,6 @@
 #include <csignal>
 #include <iostream>
 #include <limits>
-#include <set>
 #include <thread>
 
 #include <fmt/format.h>
@@ -159,31 +158,15 @@ FigureReport write_history_plot(const std::filesystem::path& dir, const std::vec
 
 void cmd_tune(const Options& o) {
   install_stop_handlers();
-  std::vector<TuneGain> gains;
-  std::set<std::string> seen;
-  for (const auto& g : o.gains) {
-    gains.push_back(parse_gain(g, o.controller));
-    if (!seen.insert(gains.back().key).second) throw ScenarioError(fmt::format("--gain {}: key given twice", gains.back().key));
-  }
-  if (gains.empty()) throw ScenarioError("--gain KEY=LO:HI is required (at least one tuned key)");
-  std::vector<SweepAxis> axes;
-  for (const auto& s : o.sets) {
-    axes.push_back(parse_sweep_axis(s));
-    if (!seen.insert(axes.back().key).second) {
-      throw ScenarioError(fmt::format("--set {}: key given twice, or also tuned (--gain)", axes.back().key));
-    }
-  }
-  MonteCarloSpec mc;
-  for (const auto& s : o.samples) {
-    mc.keys.push_back(parse_sampled_key(s));
-    if (!seen.insert(mc.keys.back().key).second) {
-      throw ScenarioError(fmt::format("--sample {}: key given twice, or also --set or --gain", mc.keys.back().key));
-    }
-  }
-  if (o.samples.empty() && (o.runs != 0 || o.lhs)) throw ScenarioError("--runs and --lhs need --sample KEY=DIST");
-  mc.runs = o.runs;
-  mc.seed = o.sample_seed;
-  mc.lhs = o.lhs;
+  TuneRequest request;
+  request.scenarios.assign(o.scenarios.begin(), o.scenarios.end());
+  request.controller = o.controller;
+  request.gains = o.gains;
+  request.sets = o.sets;
+  request.samples = o.samples;
+  request.runs = o.runs;
+  request.sample_seed = o.sample_seed;
+  request.lhs = o.lhs;
   TuneSettings settings;
   settings.budget = o.budget;
   settings.global_fraction = o.global_fraction;
@@ -191,26 +174,12 @@ void cmd_tune(const Options& o) {
   settings.jobs = o.jobs;
   settings.quantile = o.quantile;
   settings.local = *enum_value(local_method_names(), o.local);  // CLI11 checked the name
-  settings.validate();
   const CostWeights weights{o.weight_error, o.weight_effort};
-  const std::vector<std::filesystem::path> files(o.scenarios.begin(), o.scenarios.end());
-  const std::vector<TuneCase> cases = make_tune_cases(files, axes, mc);
-  // Every case must load as it is, and with the gains at both ends of their bounds: an unknown
-  // --set key, a bad value or bounds the controller rejects are input errors, before anything runs.
-  std::vector<double> lo, hi;
-  for (const auto& g : gains) {
-    lo.push_back(g.lo);
-    hi.push_back(g.hi);
-  }
-  for (const TuneCase& c : cases) {
-    const Scenario sc = load_perturbed_scenario(c.scenario, c.overrides, c.perturbations);
-    (void)make_controller(sc, o.controller);
-    for (const auto* ends : {&lo, &hi}) {
-      std::vector<std::string> overrides = c.overrides;
-      for (auto& g : gain_overrides(gains, *ends)) overrides.push_back(std::move(g));
-      (void)load_perturbed_scenario(c.scenario, overrides, c.perturbations);
-    }
-  }
+  const TuneProblem problem = prepare_tune(request);
+  settings.validate();
+  const std::vector<TuneGain>& gains = problem.gains;
+  const std::vector<TuneCase>& cases = problem.cases;
+  const std::vector<std::filesystem::path>& files = request.scenarios;
   const Scenario first = load_scenario(files.front());
   print_warnings(first);
   const std::filesystem::path dir = o.out.empty() ? default_out(first, "tune-" + o.controller) : std::filesystem::path(o.out);

@@ -27,6 +27,7 @@
 #include "cats/scenario/scenario.hpp"
 #include "cats/sim/linearize.hpp"
 #include "cats/sweep.hpp"
+#include "cats/tune.hpp"
 
 namespace py = pybind11;
 
@@ -491,6 +492,106 @@ std::string py_sweep(const std::filesystem::path& scenario, const std::vector<st
   return sweep_csv(spec, rows);
 }
 
+py::list case_runs(const std::vector<TuneCase>& cases, const std::vector<CaseRun>& runs) {
+  py::list out;
+  for (std::size_t i = 0; i < runs.size(); ++i) {
+    const CaseRun& r = runs[i];
+    py::dict d;
+    d["case"] = cases[i].label;
+    d["ran"] = r.ran;
+    d["complete"] = r.complete;
+    d["error"] = r.error;
+    d["spec"] = spec_dict(r.spec);
+    d["max_abs_error_after_0p3s_m"] = r.max_abs_error_after_0p3s_m;
+    d["rms_error_m"] = r.rms_error_m;
+    d["rms_u_v"] = r.rms_u_v;
+    d["violation"] = r.score.violation;
+    d["cost"] = r.score.cost;
+    d["objective"] = case_objective(r.score);
+    out.append(d);
+  }
+  return out;
+}
+
+// `cats tune` without its files: prepare_tune (the command's checks), the cases before, tune(),
+// the cases at the best point; the history as columns and tuned.toml's text.
+py::dict py_tune(const TuneRequest& request, std::size_t budget, double global_fraction, std::uint64_t seed,
+                 unsigned jobs, double quantile, const std::string& local, double weight_error, double weight_effort) {
+  TuneSettings settings;
+  settings.budget = budget;
+  settings.global_fraction = global_fraction;
+  settings.seed = seed;
+  settings.jobs = jobs;
+  settings.quantile = quantile;
+  const auto method = enum_value(local_method_names(), local);
+  if (!method) throw ScenarioError("--local " + local + ": expected sbplx or bobyqa");
+  settings.local = *method;
+  const CostWeights weights{weight_error, weight_effort};
+  const TuneProblem problem = prepare_tune(request);
+  settings.validate();
+  const std::string& controller = request.controller;
+  std::vector<CaseRun> before, after;
+  TuneResult result;
+  StopScope stop;
+  {
+    const py::gil_scoped_release nogil;
+    before = run_cases(problem.cases, controller, problem.gains, {}, weights, jobs);
+    result = tune(
+        problem.gains, problem.cases.size(),
+        [&](std::size_t i, std::span<const double> values) {
+          return run_case(problem.cases[i], controller, problem.gains, values, weights).score;
+        },
+        settings);
+    if (stop_requested() == 0) after = run_cases(problem.cases, controller, problem.gains, result.best, weights, jobs);
+  }
+  if (stop.leave() != 0) raise_interrupt();
+  py::dict d;
+  py::list keys;
+  py::dict best;
+  for (std::size_t i = 0; i < problem.gains.size(); ++i) {
+    keys.append(problem.gains[i].key);
+    best[py::str(problem.gains[i].key)] = result.best[i];
+  }
+  d["controller"] = controller;
+  d["gains"] = keys;
+  d["best"] = best;
+  d["best_objective"] = result.best_objective;
+  // history.csv's columns, in its order.
+  const std::size_t n = result.history.size();
+  py::array_t<std::int64_t> index(static_cast<py::ssize_t>(n)), passing(static_cast<py::ssize_t>(n));
+  std::vector<double> objective, worst_violation, worst_cost, best_objective;
+  std::vector<std::string> stage;
+  std::vector<std::vector<double>> values(problem.gains.size());
+  for (std::size_t k = 0; k < n; ++k) {
+    const TuneEvaluation& e = result.history[k];
+    index.mutable_at(static_cast<py::ssize_t>(k)) = static_cast<std::int64_t>(e.index);
+    passing.mutable_at(static_cast<py::ssize_t>(k)) = static_cast<std::int64_t>(e.passing);
+    stage.push_back(e.stage);
+    objective.push_back(e.objective);
+    worst_violation.push_back(e.worst_violation);
+    worst_cost.push_back(e.worst_cost);
+    best_objective.push_back(e.best_objective);
+    for (std::size_t i = 0; i < values.size(); ++i) values[i].push_back(e.values[i]);
+  }
+  auto array = [](const std::vector<double>& v) { return py::array_t<double>(static_cast<py::ssize_t>(v.size()), v.data()); };
+  py::dict history;
+  history["evaluation"] = index;
+  history["stage"] = stage;
+  history["objective"] = array(objective);
+  history["best_objective"] = array(best_objective);
+  history["worst_violation"] = array(worst_violation);
+  history["worst_cost"] = array(worst_cost);
+  history["cases_passing"] = passing;
+  for (std::size_t i = 0; i < values.size(); ++i) history[py::str(problem.gains[i].key)] = array(values[i]);
+  d["history"] = history;
+  d["before"] = case_runs(problem.cases, before);
+  d["after"] = case_runs(problem.cases, after);
+  d["overlay"] = overlay_toml(problem.gains, result.best,
+                              {"cats tune: the tuned gains, an overlay: cats run SCENARIO --overlay tuned.toml",
+                               "tuned from Python (cats.tune)"});
+  return d;
+}
+
 }  // namespace
 }  // namespace cats::python
 
@@ -534,6 +635,26 @@ PYBIND11_MODULE(_cats, m) {
         py::arg("set"), py::arg("overlay"));
   m.def("sweep", &py_sweep, py::arg("scenario"), py::arg("set"), py::arg("sample"), py::arg("runs"), py::arg("seed"),
         py::arg("lhs"), py::arg("controllers"), py::arg("seeds"), py::arg("jobs"), py::arg("max_runs"), py::arg("overlay"));
+  m.def("tune",
+        [](const std::vector<std::filesystem::path>& scenarios, const std::string& controller,
+           const std::vector<std::string>& gain, const std::vector<std::string>& set, const std::vector<std::string>& sample,
+           std::uint64_t runs, std::uint64_t sample_seed, bool lhs, std::size_t budget, double global_fraction,
+           std::uint64_t seed, unsigned jobs, double quantile, const std::string& local, double weight_error,
+           double weight_effort) {
+          TuneRequest r;
+          r.scenarios = scenarios;
+          r.controller = controller;
+          r.gains = gain;
+          r.sets = set;
+          r.samples = sample;
+          r.runs = runs;
+          r.sample_seed = sample_seed;
+          r.lhs = lhs;
+          return py_tune(r, budget, global_fraction, seed, jobs, quantile, local, weight_error, weight_effort);
+        },
+        py::arg("scenarios"), py::arg("controller"), py::arg("gain"), py::arg("set"), py::arg("sample"), py::arg("runs"),
+        py::arg("sample_seed"), py::arg("lhs"), py::arg("budget"), py::arg("global_fraction"), py::arg("seed"),
+        py::arg("jobs"), py::arg("quantile"), py::arg("local"), py::arg("weight_error"), py::arg("weight_effort"));
   m.def("controller_names", &controller_names);
   m.def("default_compare_controllers", &default_compare_controllers);
   m.def("plant_names", &plant_names);

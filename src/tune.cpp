@@ -7,6 +7,7 @@
 #include <limits>
 #include <map>
 #include <optional>
+#include <set>
 #include <thread>
 
 #include <fmt/format.h>
@@ -352,6 +353,53 @@ std::vector<CaseRun> run_cases(const std::vector<TuneCase>& cases, const std::st
   std::vector<CaseRun> runs(cases.size());
   parallel_for(cases.size(), jobs, [&](std::size_t i) { runs[i] = run_case(cases[i], controller, gains, values, weights); });
   return runs;
+}
+
+TuneProblem prepare_tune(const TuneRequest& r) {
+  TuneProblem problem;
+  std::vector<TuneGain>& gains = problem.gains;
+  std::set<std::string> seen;
+  for (const auto& g : r.gains) {
+    gains.push_back(parse_gain(g, r.controller));
+    if (!seen.insert(gains.back().key).second) throw ScenarioError(fmt::format("--gain {}: key given twice", gains.back().key));
+  }
+  if (gains.empty()) throw ScenarioError("--gain KEY=LO:HI is required (at least one tuned key)");
+  std::vector<SweepAxis> axes;
+  for (const auto& s : r.sets) {
+    axes.push_back(parse_sweep_axis(s));
+    if (!seen.insert(axes.back().key).second) {
+      throw ScenarioError(fmt::format("--set {}: key given twice, or also tuned (--gain)", axes.back().key));
+    }
+  }
+  MonteCarloSpec mc;
+  for (const auto& s : r.samples) {
+    mc.keys.push_back(parse_sampled_key(s));
+    if (!seen.insert(mc.keys.back().key).second) {
+      throw ScenarioError(fmt::format("--sample {}: key given twice, or also --set or --gain", mc.keys.back().key));
+    }
+  }
+  if (r.samples.empty() && (r.runs != 0 || r.lhs)) throw ScenarioError("--runs and --lhs need --sample KEY=DIST");
+  mc.runs = r.runs;
+  mc.seed = r.sample_seed;
+  mc.lhs = r.lhs;
+  problem.cases = make_tune_cases(r.scenarios, axes, mc);
+  // Every case must load as it is, and with the gains at both ends of their bounds: an unknown
+  // --set key, a bad value or bounds the controller rejects are input errors, before anything runs.
+  std::vector<double> lo, hi;
+  for (const auto& g : gains) {
+    lo.push_back(g.lo);
+    hi.push_back(g.hi);
+  }
+  for (const TuneCase& c : problem.cases) {
+    const Scenario sc = load_perturbed_scenario(c.scenario, c.overrides, c.perturbations);
+    (void)make_controller(sc, r.controller);
+    for (const auto* ends : {&lo, &hi}) {
+      std::vector<std::string> overrides = c.overrides;
+      for (auto& g : gain_overrides(gains, *ends)) overrides.push_back(std::move(g));
+      (void)load_perturbed_scenario(c.scenario, overrides, c.perturbations);
+    }
+  }
+  return problem;
 }
 
 std::string overlay_toml(const std::vector<TuneGain>& gains, std::span<const double> values,

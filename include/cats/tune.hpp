@@ -159,6 +159,28 @@ struct CaseRun {
                                              const std::vector<TuneGain>& gains, std::span<const double> values,
                                              const CostWeights& weights, unsigned jobs);
 
+// What `cats tune` is asked: its scenarios, controller, --gain, --set and --sample options.
+struct TuneRequest {
+  std::vector<std::filesystem::path> scenarios;
+  std::string controller;
+  std::vector<std::string> gains;    // --gain KEY=LO:HI[:log]
+  std::vector<std::string> sets;     // --set KEY=V1,V2,…: grid axes, crossed with every scenario
+  std::vector<std::string> samples;  // --sample KEY=DIST
+  std::uint64_t runs = 0;            // --runs: draws per grid point
+  std::uint64_t sample_seed = 1;
+  bool lhs = false;
+};
+// The problem a request poses: its gains and its cases, each checked.
+struct TuneProblem {
+  std::vector<TuneGain> gains;
+  std::vector<TuneCase> cases;
+};
+// Parses and checks a request before anything runs (the command's input errors, ScenarioError):
+// every gain (parse_gain), no key tuned, swept or sampled twice, at least one gain, --runs/--lhs
+// only with --sample, and every case loading with the controller, as it is and with every gain
+// at both ends of its bounds (an unknown --set key, a bad value or bounds the controller rejects).
+[[nodiscard]] TuneProblem prepare_tune(const TuneRequest& request);
+
 // tuned.toml: the gains as an overlay (`cats run SCENARIO --overlay tuned.toml`), one [section] per
 // section, each value round-trip exact; `header` lines become comments at the top.
 [[nodiscard]] std::string overlay_toml(const std::vector<TuneGain>& gains, std::span<const double> values,

@@ -26,7 +26,7 @@ from ._cats import Measurement, Reference, ScenarioError, controller_names, defa
 
 __all__ = [
     "Scenario", "Run", "Linearization", "Sweep", "ScenarioError", "Measurement", "Reference",
-    "load", "loads", "from_dict", "run", "compare", "linearize", "sweep", "montecarlo",
+    "Tune", "load", "loads", "from_dict", "run", "compare", "linearize", "sweep", "montecarlo", "tune",
     "controller_names", "default_compare_controllers", "plant_names", "to_toml",
 ]
 
@@ -364,3 +364,43 @@ def sweep(scenario, *, set=(), sample=(), runs=0, seed=1, lhs=False, controllers
 def montecarlo(scenario, sample, runs, *, seed=1, lhs=False, controllers=None, set=(), **options):
     """``cats sweep --sample … --runs N``: Monte Carlo of the sampled keys (docs/montecarlo.md)."""
     return sweep(scenario, set=set, sample=sample, runs=runs, seed=seed, lhs=lhs, controllers=controllers, **options)
+
+
+class Tune:
+    """``cats tune``'s result: ``best`` (gain key -> value), ``best_objective``, ``history`` (one
+    column per field of history.csv, ``history_frame`` in pandas), ``before`` and ``after`` (each
+    case's run at the scenario's gains and at the best ones) and ``overlay``, tuned.toml's text."""
+
+    def __init__(self, d):
+        self.__dict__.update(d)
+
+    @property
+    def history_frame(self):
+        return _frame(self.history)
+
+    def __repr__(self):
+        return f"<cats.Tune {self.controller}: best {self.best}, objective {self.best_objective:.6g}>"
+
+
+def tune(scenarios, controller, gain, *, set=(), sample=(), runs=0, sample_seed=1, lhs=False, budget=200,
+         global_fraction=0.6, seed=1, jobs=0, quantile=1.0, local="sbplx", weight_error=1.0, weight_effort=0.01):
+    """``cats tune SCENARIO… --controller NAME --gain KEY=LO:HI[:log] …`` (docs/tune.md): the
+    controller's keys tuned to the scenarios' [spec], robustly over scenarios × ``set`` grid ×
+    ``sample`` draws; a Tune. Writes no files (``result.overlay`` is tuned.toml's text)."""
+    if isinstance(scenarios, (str, os.PathLike, Scenario)):
+        scenarios = [scenarios]
+    keep, files = [], []
+    try:
+        for s in scenarios:
+            sc = s if isinstance(s, Scenario) else None
+            if sc is not None and (sc.set or sc.perturb or sc.overlay):
+                raise ScenarioError("tune: a scenario loaded with set/perturb/overlay options; tune its file "
+                                    "(pass grid keys as set=[\"KEY=V1,V2\"])")
+            files.append(sc._file_for_sweep(keep) if sc is not None else os.fspath(s))
+        d = _cats.tune(files, controller, _strings(gain, "gain"), _strings(set, "set"), _strings(sample, "sample"),
+                       int(runs), int(sample_seed), bool(lhs), int(budget), float(global_fraction), int(seed),
+                       int(jobs), float(quantile), str(local), float(weight_error), float(weight_effort))
+    finally:
+        for folder in keep:
+            folder.cleanup()
+    return Tune(d)

@@ -381,3 +381,44 @@ def test_cmake_install_gives_an_importable_package(tmp_path):
     assert q.returncode == 0, q.stderr
     where, complete = q.stdout.split()
     assert pathlib.Path(where).resolve().is_relative_to(site.resolve()) and complete == "True"
+
+
+# --- tune ------------------------------------------------------------------------------------------
+
+TUNE_GAINS = ["kp_v_per_m=100:1e5:log", "kd_v_s_per_m=0:1000"]
+
+
+def test_tune_finds_what_the_cli_finds(tmp_path):
+    """The search is a function of (problem, seed) only: the same evaluations, the same best gains."""
+    args = ["--controller", "pid", *sum((["--gain", g] for g in TUNE_GAINS), []), "--set", "scenario.duration_s=0.5",
+            "--budget", "12", "--jobs", "2"]
+    status, _, err = cli("tune", PLC, *args, "--out", tmp_path / "t", "--no-figures")
+    assert status == 0, err
+    tuned = tomllib.loads((tmp_path / "t" / "tuned.toml").read_text())["pid"]
+    header, rows = read_csv(tmp_path / "t" / "history.csv")
+    t = cats.tune(PLC, "pid", TUNE_GAINS, set=["scenario.duration_s=0.5"], budget=12, jobs=1)
+    assert t.best == {"pid.kp_v_per_m": tuned["kp_v_per_m"], "pid.kd_v_s_per_m": tuned["kd_v_s_per_m"]}
+    assert list(t.history) == header
+    for j, name in enumerate(header):
+        if name == "stage":
+            assert list(t.history[name]) == [r[j] for r in rows]
+        else:
+            assert np.array_equal(t.history[name], [float(r[j]) for r in rows]), name
+    assert tomllib.loads(t.overlay)["pid"] == tuned
+    assert t.best_objective == min(t.history["objective"])
+
+
+@pytest.mark.parametrize("gains", [[], ["kp_v_per_m=1:2", "pid.kp_v_per_m=3:4"], ["kp=1:2"], ["kp_v_per_m=5:1"]],
+                         ids=["no gain", "twice", "unknown key", "lo above hi"])
+def test_tune_input_errors_are_the_clis(gains):
+    args = sum((["--gain", g] for g in gains), [])
+    status, _, err = cli("tune", PLC, "--controller", "pid", *args)
+    if not gains:  # CLI11 refuses a missing required option itself
+        assert status != 0
+        with pytest.raises(ValueError, match="--gain KEY=LO:HI is required"):
+            cats.tune(PLC, "pid", gains)
+        return
+    message = cli_error("tune", PLC, "--controller", "pid", *args)
+    with pytest.raises(ValueError) as e:
+        cats.tune(PLC, "pid", gains)
+    assert str(e.value) == message
