@@ -28,27 +28,6 @@ struct Options {
   bool no_figures = false;
 };
 
-std::vector<std::pair<std::string, double>> parse_scales(const std::vector<std::string>& items) {
-  std::vector<std::pair<std::string, double>> out;
-  for (const std::string& s : items) {
-    const auto eq = s.find('=');
-    if (eq == std::string::npos || eq == 0) throw ScenarioError(fmt::format("--scale {}: expected COLUMN=SCALE", s));
-    std::size_t used = 0;
-    double v = std::nan("");
-    try {
-      v = std::stod(s.substr(eq + 1), &used);
-    } catch (const std::exception&) {
-      used = 0;
-    }
-    if (used == 0 || used != s.size() - eq - 1) throw ScenarioError(fmt::format("--scale {}: expected a number after '='", s));
-    for (const auto& [name, value] : out) {
-      if (name == s.substr(0, eq)) throw ScenarioError(fmt::format("--scale {}: the column is given twice", name));
-    }
-    out.emplace_back(s.substr(0, eq), v);
-  }
-  return out;
-}
-
 std::string number(double v) { return std::isfinite(v) ? fmt::format("{:.6g}", v) : (v > 0 ? "inf" : "nan"); }
 
 std::string fit_toml(const Options& o, const FitResult& r) {
@@ -191,7 +170,7 @@ void cmd_fit(const Options& o) {
   install_stop_handlers();
   FitSettings settings;
   settings.outputs = o.outputs;
-  settings.scales = parse_scales(o.scales);
+  settings.scales = parse_fit_scales(o.scales);
   settings.load_from_log = o.load == "log";
   settings.initial_from_log = o.initial == "log";
   settings.max_simulations = o.max_simulations;

@@ -20,6 +20,7 @@
 #include <pybind11/stl/filesystem.h>
 
 #include "cats/control/controller.hpp"
+#include "cats/fit.hpp"
 #include "cats/montecarlo.hpp"
 #include "cats/names.hpp"
 #include "cats/registry.hpp"
@@ -592,6 +593,86 @@ py::dict py_tune(const TuneRequest& request, std::size_t budget, double global_f
   return d;
 }
 
+// `cats fit` without its files: the log read and the problem checked as the command does, then
+// FitProblem::solve() with the GIL released. A start that cannot be simulated is a ScenarioError
+// ("LOG: why"), as the command's exit 2.
+py::dict py_fit(const std::filesystem::path& log, const std::filesystem::path& scenario, const std::vector<std::string>& set,
+                const std::vector<std::string>& param, const std::vector<std::string>& outputs,
+                const std::vector<std::string>& scale, const std::string& load, const std::string& initial,
+                std::size_t max_simulations) {
+  for (const auto& [what, v] : {std::pair{"--load", &load}, std::pair{"--initial", &initial}}) {
+    if (*v != "log" && *v != "scenario") throw ScenarioError(std::string(what) + " " + *v + ": expected log or scenario");
+  }
+  if (max_simulations < 1) throw ScenarioError("--max-simulations: expected an integer >= 1, got 0");
+  FitSettings settings;
+  settings.outputs = outputs;
+  settings.scales = parse_fit_scales(scale);
+  settings.load_from_log = load == "log";
+  settings.initial_from_log = initial == "log";
+  settings.max_simulations = max_simulations;
+  std::vector<FitParameter> params;
+  for (const std::string& p : param) params.push_back(parse_fit_parameter(p));
+  const FitProblem problem(scenario, set, read_fit_log(log), std::move(params), std::move(settings));
+  FitResult r;
+  StopScope stop;
+  {
+    const py::gil_scoped_release nogil;
+    r = problem.solve();
+  }
+  if (stop.leave() != 0) raise_interrupt();
+  if (r.status == FitStatus::failed) throw ScenarioError(log.string() + ": " + r.message);
+  py::dict d;
+  d["status"] = std::string(fit_status_name(r.status));
+  d["message"] = r.message;
+  py::list parameters;
+  py::dict estimates;
+  for (const FitEstimate& e : r.parameters) {
+    py::dict p;
+    p["key"] = e.key;
+    p["lo"] = e.lo;
+    p["hi"] = e.hi;
+    p["initial"] = e.initial;
+    p["estimate"] = e.estimate;
+    p["sigma"] = e.sigma;
+    p["relative_sigma"] = e.relative_sigma();
+    p["at_bound"] = e.at_bound;
+    p["identifiable"] = e.identifiable;
+    p["inseparable_from"] = e.inseparable_from;
+    parameters.append(p);
+    estimates[py::str(e.key)] = e.estimate;
+  }
+  d["parameters"] = parameters;
+  d["estimates"] = estimates;
+  const std::size_t n = r.parameters.size();
+  py::array_t<double> corr({n, n});
+  for (std::size_t i = 0; i < n; ++i) {
+    for (std::size_t j = 0; j < n; ++j) corr.mutable_at(static_cast<py::ssize_t>(i), static_cast<py::ssize_t>(j)) = r.correlation[i][j];
+  }
+  d["correlation"] = corr;
+  d["singular_values"] = py::array_t<double>(static_cast<py::ssize_t>(r.singular_values.size()), r.singular_values.data());
+  d["outputs"] = r.outputs;
+  d["scales"] = py::array_t<double>(static_cast<py::ssize_t>(r.scales.size()), r.scales.data());
+  d["initial_cost"] = r.initial_cost;
+  d["cost"] = r.cost;
+  d["residual_sigma"] = r.residual_sigma;
+  d["residuals"] = r.residuals;
+  d["simulations"] = r.simulations;
+  d["iterations"] = r.iterations;
+  const FitLog& lg = problem.log();
+  d["t_s"] = py::array_t<double>(static_cast<py::ssize_t>(lg.t_s.size()), lg.t_s.data());
+  py::dict fitted, measured;
+  for (std::size_t k = 0; k < r.fitted.size() && k < r.outputs.size(); ++k) {
+    fitted[py::str(r.outputs[k])] = py::array_t<double>(static_cast<py::ssize_t>(r.fitted[k].size()), r.fitted[k].data());
+  }
+  for (std::size_t k = 0; k < lg.outputs.size(); ++k) {
+    measured[py::str(lg.outputs[k])] = py::array_t<double>(static_cast<py::ssize_t>(lg.measured[k].size()), lg.measured[k].data());
+  }
+  d["fitted"] = fitted;
+  d["measured"] = measured;
+  d["overrides"] = r.overrides();
+  return d;
+}
+
 }  // namespace
 }  // namespace cats::python
 
@@ -655,6 +736,8 @@ PYBIND11_MODULE(_cats, m) {
         py::arg("scenarios"), py::arg("controller"), py::arg("gain"), py::arg("set"), py::arg("sample"), py::arg("runs"),
         py::arg("sample_seed"), py::arg("lhs"), py::arg("budget"), py::arg("global_fraction"), py::arg("seed"),
         py::arg("jobs"), py::arg("quantile"), py::arg("local"), py::arg("weight_error"), py::arg("weight_effort"));
+  m.def("fit", &py_fit, py::arg("log"), py::arg("scenario"), py::arg("set"), py::arg("param"), py::arg("outputs"),
+        py::arg("scale"), py::arg("load"), py::arg("initial"), py::arg("max_simulations"));
   m.def("controller_names", &controller_names);
   m.def("default_compare_controllers", &default_compare_controllers);
   m.def("plant_names", &plant_names);

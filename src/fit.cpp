@@ -8,6 +8,7 @@
 #include <numbers>
 #include <set>
 #include <stdexcept>
+#include <string>
 
 #include <Eigen/Dense>
 #include <unsupported/Eigen/NonLinearOptimization>
@@ -595,6 +596,27 @@ FitResult FitProblem::solve() const {
   }
   ++out.simulations;
   if (!simulate(p, out.fitted, why)) out.fitted.clear();
+  return out;
+}
+
+std::vector<std::pair<std::string, double>> parse_fit_scales(const std::vector<std::string>& items) {
+  std::vector<std::pair<std::string, double>> out;
+  for (const std::string& s : items) {
+    const auto eq = s.find('=');
+    if (eq == std::string::npos || eq == 0) throw ScenarioError(fmt::format("--scale {}: expected COLUMN=SCALE", s));
+    std::size_t used = 0;
+    double v = std::nan("");
+    try {
+      v = std::stod(s.substr(eq + 1), &used);
+    } catch (const std::exception&) {
+      used = 0;
+    }
+    if (used == 0 || used != s.size() - eq - 1) throw ScenarioError(fmt::format("--scale {}: expected a number after '='", s));
+    for (const auto& [name, value] : out) {
+      if (name == s.substr(0, eq)) throw ScenarioError(fmt::format("--scale {}: the column is given twice", name));
+    }
+    out.emplace_back(s.substr(0, eq), v);
+  }
   return out;
 }
 

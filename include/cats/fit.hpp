@@ -20,6 +20,7 @@
 #include <filesystem>
 #include <string>
 #include <string_view>
+#include <utility>
 #include <vector>
 
 #include "cats/scenario/scenario.hpp"
@@ -56,6 +57,10 @@ struct FitParameter {
 };
 // "KEY=LO:HI" -> {KEY, LO, HI}; throws ScenarioError for another shape or non-numbers.
 [[nodiscard]] FitParameter parse_fit_parameter(std::string_view text);
+
+// --scale COLUMN=SCALE items -> FitSettings::scales; throws ScenarioError for another shape, a
+// value that is not a number, or a column given twice.
+[[nodiscard]] std::vector<std::pair<std::string, double>> parse_fit_scales(const std::vector<std::string>& items);
 
 struct FitSettings {
   std::vector<std::string> outputs;  // empty: x_m, p1_pa, and v_mps, p2_pa when logged and not constant

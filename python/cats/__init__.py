@@ -26,7 +26,7 @@ from ._cats import Measurement, Reference, ScenarioError, controller_names, defa
 
 __all__ = [
     "Scenario", "Run", "Linearization", "Sweep", "ScenarioError", "Measurement", "Reference",
-    "Tune", "load", "loads", "from_dict", "run", "compare", "linearize", "sweep", "montecarlo", "tune",
+    "Tune", "load", "loads", "from_dict", "run", "compare", "linearize", "sweep", "montecarlo", "tune", "fit", "Fit",
     "controller_names", "default_compare_controllers", "plant_names", "to_toml",
 ]
 
@@ -404,3 +404,28 @@ def tune(scenarios, controller, gain, *, set=(), sample=(), runs=0, sample_seed=
         for folder in keep:
             folder.cleanup()
     return Tune(d)
+
+
+class Fit:
+    """``cats fit``'s result: ``estimates`` (key -> value), ``parameters`` (each with its σ, bounds,
+    identifiability), ``correlation`` (n × n), ``singular_values``, ``cost``, ``status``;
+    ``t_s``, ``measured`` and ``fitted`` (per output, per log row) for a plot; ``overrides``, the
+    --set options that give the estimates."""
+
+    def __init__(self, d):
+        self.__dict__.update(d)
+
+    def __repr__(self):
+        return f"<cats.Fit {self.status}: {self.estimates}, cost {self.cost:.6g}>"
+
+
+def fit(log, scenario, param, *, set=(), outputs=None, scale=(), load="log", initial="log", max_simulations=2000):
+    """``cats fit LOG --scenario S --param KEY=LO:HI …`` (docs/fit.md): plant parameters estimated
+    from a logged run (a cats trajectory.csv is one); a Fit. Writes no files."""
+    if isinstance(scenario, Scenario):
+        if scenario.path is None or scenario.set or scenario.perturb or scenario.overlay:
+            raise ScenarioError("fit: the scenario must be a file loaded without options (pass set=[…])")
+        scenario = scenario.path
+    outs = [] if outputs is None else (outputs.split(",") if isinstance(outputs, str) else list(outputs))
+    return Fit(_cats.fit(os.fspath(log), os.fspath(scenario), _strings(set, "set"), _strings(param, "param"), outs,
+                         _strings(scale, "scale"), str(load), str(initial), int(max_simulations)))

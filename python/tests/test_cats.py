@@ -422,3 +422,36 @@ def test_tune_input_errors_are_the_clis(gains):
     with pytest.raises(ValueError) as e:
         cats.tune(PLC, "pid", gains)
     assert str(e.value) == message
+
+
+# --- fit -------------------------------------------------------------------------------------------
+
+def test_fit_estimates_what_the_cli_estimates(tmp_path):
+    """A log of paper-plc with βe = 8e8 Pa: the fit from 1e9 finds it, as `cats fit` does, to the bit."""
+    status, _, err = cli("run", PLC, "--controller", "dobapc", "--set", "plant.bulk_modulus_pa=8e8",
+                         "--set", SHORT, "--out", tmp_path / "log")
+    assert status == 0, err
+    log = tmp_path / "log" / "trajectory.csv"
+    status, _, err = cli("fit", log, "--scenario", PLC, "--param", "plant.bulk_modulus_pa=5e8:2e9",
+                         "--out", tmp_path / "fit", "--no-figures")
+    assert status == 0, err
+    want = tomllib.loads((tmp_path / "fit" / "fit.toml").read_text())["plant"]["bulk_modulus_pa"]
+    f = cats.fit(log, PLC, ["plant.bulk_modulus_pa=5e8:2e9"])
+    assert f.status == "converged" and f.estimates == {"plant.bulk_modulus_pa": want}
+    assert abs(want - 8e8) < 3 * f.parameters[0]["sigma"] + 1e-6 * 8e8
+    assert set(f.fitted) <= set(f.measured) and len(f.fitted["x_m"]) == len(f.t_s)
+
+
+@pytest.mark.parametrize("extra", [["--param", "plant.bulk_modulus_pa=5e8"], ["--param", "plant.nope=1:2"],
+                                   ["--param", "plant.bulk_modulus_pa=5e8:2e9", "--scale", "x_m=abc"]],
+                         ids=["bounds", "unknown key", "scale"])
+def test_fit_input_errors_are_the_clis(tmp_path, extra):
+    status, _, err = cli("run", PAPER, "--set", "scenario.duration_s=0.1", "--out", tmp_path / "log")
+    assert status == 0, err
+    log = tmp_path / "log" / "trajectory.csv"
+    message = cli_error("fit", log, "--scenario", PAPER, *extra)
+    params = [extra[i + 1] for i in range(0, len(extra), 2) if extra[i] == "--param"]
+    scales = [extra[i + 1] for i in range(0, len(extra), 2) if extra[i] == "--scale"]
+    with pytest.raises(ValueError) as e:
+        cats.fit(log, PAPER, params, scale=scales)
+    assert str(e.value) == message
