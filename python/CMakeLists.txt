@@ -25,13 +25,18 @@ pybind11_add_module(cats_python MODULE cats_module.cpp)
 set_target_properties(cats_python PROPERTIES OUTPUT_NAME _cats LIBRARY_OUTPUT_DIRECTORY ${CATS_PYTHON_PACKAGE_DIR})
 target_link_libraries(cats_python PRIVATE cats::cats)
 cats_warnings(cats_python)
-# The package's Python files beside the extension, copied at build time.
+# The package's Python files beside the extension, copied whenever they change.
 file(GLOB CATS_PYTHON_FILES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/cats/*.py)
+set(CATS_PYTHON_COPIES)
 foreach(f ${CATS_PYTHON_FILES})
   get_filename_component(n ${f} NAME)
-  add_custom_command(TARGET cats_python POST_BUILD
-                     COMMAND ${CMAKE_COMMAND} -E copy_if_different ${f} ${CATS_PYTHON_PACKAGE_DIR}/${n})
+  add_custom_command(OUTPUT ${CATS_PYTHON_PACKAGE_DIR}/${n}
+                     COMMAND ${CMAKE_COMMAND} -E copy ${f} ${CATS_PYTHON_PACKAGE_DIR}/${n}
+                     DEPENDS ${f} COMMENT "cats python: ${n}")
+  list(APPEND CATS_PYTHON_COPIES ${CATS_PYTHON_PACKAGE_DIR}/${n})
 endforeach()
+add_custom_target(cats_python_files ALL DEPENDS ${CATS_PYTHON_COPIES})
+add_dependencies(cats_python cats_python_files)
 
 # lib/python3.X/dist-packages below the prefix (not CMAKE_INSTALL_LIBDIR, which is multiarch for
 # /usr): on Debian, /usr/local/lib/python3.11/dist-packages is on /usr/bin/python3's path.

@@ -254,9 +254,15 @@ def _number(text):
         return None
 
 
+def _is_integer(text):
+    t = text[1:] if text[:1] in "+-" else text
+    return t.isdigit() and t.isascii()
+
+
 class Sweep:
-    """``cats sweep``'s sweep.csv as columns: a float array for a column of numbers (NaN where
-    empty), an object array of str otherwise (controller, error, the swept values)."""
+    """``cats sweep``'s sweep.csv as columns: an int64 array for a column of integers (seed, draw,
+    integrator_steps), a float array for a column of numbers (NaN where empty), bool for complete
+    and spec_pass, an object array of str otherwise (controller, error, the swept values)."""
 
     def __init__(self, csv_text):
         self.csv = csv_text
@@ -270,6 +276,8 @@ class Sweep:
             numbers = [math.nan if c == "" else _number(c) for c in cells]
             if name in ("complete", "spec_pass"):
                 self.columns[name] = np.array([c == "true" for c in cells], dtype=bool)
+            elif name in ("seed", "draw", "integrator_steps") and all(_is_integer(c) for c in cells):
+                self.columns[name] = np.array([int(c) for c in cells], dtype=np.int64)  # seed, draw, steps
             elif name != "controller" and all(n is not None for n in numbers) and any(c != "" for c in cells):
                 self.columns[name] = np.array(numbers, dtype=float)
             else:

@@ -134,7 +134,8 @@ def test_sweep_equals_the_cli_sweep_csv(tmp_path):
     for a, b in zip(rows, py_rows):
         a.pop("wall_time_s"), b.pop("wall_time_s")
         assert a == b
-    assert np.array_equal(sw["integrator_steps"], [float(r["integrator_steps"]) for r in rows])
+    assert sw["integrator_steps"].dtype == np.int64 and sw["seed"].dtype == np.int64
+    assert np.array_equal(sw["integrator_steps"], [int(r["integrator_steps"]) for r in rows])
 
 
 def sweep_columns_from_text(text):
@@ -365,6 +366,13 @@ def test_the_example_prints_the_cli_comparison_table(tmp_path):
     keep = lambda text: [l for l in text.splitlines()
                          if not l.startswith(("wall time", "results in", "runs ", "figure"))]
     assert keep(p.stdout) == keep(out)
+
+
+def test_the_sweep_walkthrough_runs():
+    p = subprocess.run([sys.executable, SRC / "examples" / "python" / "sweep_walkthrough.py", "--quick"],
+                       capture_output=True, text=True, timeout=300, env=dict(os.environ))
+    assert p.returncode == 0, p.stderr
+    assert "12 runs" in p.stdout and "spec holds on every seed" in p.stdout
 
 
 def test_cmake_install_gives_an_importable_package(tmp_path):
