@@ -266,6 +266,12 @@ class PyController final : public Controller {
 
 // --- Results --------------------------------------------------------------------------------------
 
+// A copy of v as a 1-D NumPy array.
+template <class T>
+py::array_t<T> array_of(const std::vector<T>& v) {
+  return py::array_t<T>(static_cast<py::ssize_t>(v.size()), v.data());
+}
+
 py::dict metrics_dict(const Metrics& m) {
   py::dict d;
   for (const auto& [k, v] : m) d[py::str(k)] = v;
@@ -286,6 +292,12 @@ py::dict spec_dict(const SpecResult& s) {
   d["violation"] = s.violation;
   d["violations"] = violations;
   return d;
+}
+
+// A copy of an Eigen matrix (column-major) as a 2-D NumPy array.
+py::array_t<double> matrix_of(const Eigen::MatrixXd& m) {
+  return py::array_t<double>({m.rows(), m.cols()}, {sizeof(double), sizeof(double) * static_cast<std::size_t>(m.rows())},
+                             m.data());
 }
 
 // The trajectory as a (columns × rows) array: each column contiguous.
@@ -318,7 +330,7 @@ py::dict run_dict(RunOutput&& out, const std::string& scenario_name) {
   d["steps"] = res.steps;
   d["rhs_calls"] = res.rhs_calls;
   d["state_names"] = res.state_names;
-  d["final_state"] = py::array_t<double>(static_cast<py::ssize_t>(res.final_state.size()), res.final_state.data());
+  d["final_state"] = array_of(res.final_state);
   d["safety_trip_s"] = res.safety_trip_s;
   d["safety_trip_code"] = res.safety_trip_code;
   return d;
@@ -431,14 +443,12 @@ py::dict py_linearize(const Source& src, const py::object& controller, double at
     }
     d["period_s"] = s.period_s;
     d["delay_samples"] = s.delay_samples;
-    d["state"] = py::array_t<double>(static_cast<py::ssize_t>(s.state.size()), s.state.data());
-    d["jacobian"] = py::array_t<double>({s.jacobian.rows(), s.jacobian.cols()},
-                                        {sizeof(double), sizeof(double) * static_cast<std::size_t>(s.jacobian.rows())},
-                                        s.jacobian.data());
-    d["multipliers"] = py::array_t<std::complex<double>>(static_cast<py::ssize_t>(mu.size()), mu.data());
-    d["magnitude"] = py::array_t<double>(static_cast<py::ssize_t>(mag.size()), mag.data());
-    d["frequency_hz"] = py::array_t<double>(static_cast<py::ssize_t>(freq.size()), freq.data());
-    d["growth_rate_per_s"] = py::array_t<double>(static_cast<py::ssize_t>(growth.size()), growth.data());
+    d["state"] = array_of(s.state);
+    d["jacobian"] = matrix_of(s.jacobian);
+    d["multipliers"] = array_of(mu);
+    d["magnitude"] = array_of(mag);
+    d["frequency_hz"] = array_of(freq);
+    d["growth_rate_per_s"] = array_of(growth);
     d["unstable"] = s.unstable();
     d["marginal"] = s.marginal();
     d["tolerance"] = SampledLinearization::kUnitCircleTolerance;
@@ -451,13 +461,11 @@ py::dict py_linearize(const Source& src, const py::object& controller, double at
       freq.push_back(m.natural_frequency_hz);
       zeta.push_back(m.damping_ratio);
     }
-    d["state"] = py::array_t<double>(static_cast<py::ssize_t>(c.state.size()), c.state.data());
-    d["jacobian"] = py::array_t<double>({c.jacobian.rows(), c.jacobian.cols()},
-                                        {sizeof(double), sizeof(double) * static_cast<std::size_t>(c.jacobian.rows())},
-                                        c.jacobian.data());
-    d["eigenvalues"] = py::array_t<std::complex<double>>(static_cast<py::ssize_t>(lambda.size()), lambda.data());
-    d["natural_frequency_hz"] = py::array_t<double>(static_cast<py::ssize_t>(freq.size()), freq.data());
-    d["damping_ratio"] = py::array_t<double>(static_cast<py::ssize_t>(zeta.size()), zeta.data());
+    d["state"] = array_of(c.state);
+    d["jacobian"] = matrix_of(c.jacobian);
+    d["eigenvalues"] = array_of(lambda);
+    d["natural_frequency_hz"] = array_of(freq);
+    d["damping_ratio"] = array_of(zeta);
     d["unstable"] = c.unstable();
     d["marginal"] = c.marginal();
     d["tolerance"] = c.zero_tolerance();
@@ -574,16 +582,15 @@ py::dict py_tune(const TuneRequest& request, std::size_t budget, double global_f
     best_objective.push_back(e.best_objective);
     for (std::size_t i = 0; i < values.size(); ++i) values[i].push_back(e.values[i]);
   }
-  auto array = [](const std::vector<double>& v) { return py::array_t<double>(static_cast<py::ssize_t>(v.size()), v.data()); };
   py::dict history;
   history["evaluation"] = index;
   history["stage"] = stage;
-  history["objective"] = array(objective);
-  history["best_objective"] = array(best_objective);
-  history["worst_violation"] = array(worst_violation);
-  history["worst_cost"] = array(worst_cost);
+  history["objective"] = array_of(objective);
+  history["best_objective"] = array_of(best_objective);
+  history["worst_violation"] = array_of(worst_violation);
+  history["worst_cost"] = array_of(worst_cost);
   history["cases_passing"] = passing;
-  for (std::size_t i = 0; i < values.size(); ++i) history[py::str(problem.gains[i].key)] = array(values[i]);
+  for (std::size_t i = 0; i < values.size(); ++i) history[py::str(problem.gains[i].key)] = array_of(values[i]);
   d["history"] = history;
   d["before"] = case_runs(problem.cases, before);
   d["after"] = case_runs(problem.cases, after);
@@ -649,9 +656,9 @@ py::dict py_fit(const std::filesystem::path& log, const std::filesystem::path& s
     for (std::size_t j = 0; j < n; ++j) corr.mutable_at(static_cast<py::ssize_t>(i), static_cast<py::ssize_t>(j)) = r.correlation[i][j];
   }
   d["correlation"] = corr;
-  d["singular_values"] = py::array_t<double>(static_cast<py::ssize_t>(r.singular_values.size()), r.singular_values.data());
+  d["singular_values"] = array_of(r.singular_values);
   d["outputs"] = r.outputs;
-  d["scales"] = py::array_t<double>(static_cast<py::ssize_t>(r.scales.size()), r.scales.data());
+  d["scales"] = array_of(r.scales);
   d["initial_cost"] = r.initial_cost;
   d["cost"] = r.cost;
   d["residual_sigma"] = r.residual_sigma;
@@ -659,13 +666,13 @@ py::dict py_fit(const std::filesystem::path& log, const std::filesystem::path& s
   d["simulations"] = r.simulations;
   d["iterations"] = r.iterations;
   const FitLog& lg = problem.log();
-  d["t_s"] = py::array_t<double>(static_cast<py::ssize_t>(lg.t_s.size()), lg.t_s.data());
+  d["t_s"] = array_of(lg.t_s);
   py::dict fitted, measured;
   for (std::size_t k = 0; k < r.fitted.size() && k < r.outputs.size(); ++k) {
-    fitted[py::str(r.outputs[k])] = py::array_t<double>(static_cast<py::ssize_t>(r.fitted[k].size()), r.fitted[k].data());
+    fitted[py::str(r.outputs[k])] = array_of(r.fitted[k]);
   }
   for (std::size_t k = 0; k < lg.outputs.size(); ++k) {
-    measured[py::str(lg.outputs[k])] = py::array_t<double>(static_cast<py::ssize_t>(lg.measured[k].size()), lg.measured[k].data());
+    measured[py::str(lg.outputs[k])] = array_of(lg.measured[k]);
   }
   d["fitted"] = fitted;
   d["measured"] = measured;

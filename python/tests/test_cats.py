@@ -288,6 +288,24 @@ def test_ctrl_c_stops_a_long_run_with_keyboard_interrupt():
     assert out.split() == ["interrupted", "after", "True"], (out, err)
 
 
+def test_ctrl_c_stops_a_sweep():
+    code = (
+        "import cats\n"
+        "print('started', flush=True)\n"
+        "try:\n"
+        f"    cats.sweep({str(PAPER)!r}, set=['scenario.duration_s=100000', 'scenario.output_period_s=1', "
+        "'pid.kp_v_per_m=1000,2000,3000'], controllers='pid', jobs=2)\n"
+        "except KeyboardInterrupt:\n"
+        "    print('interrupted', flush=True)\n"
+    )
+    p = subprocess.Popen([sys.executable, "-c", code], stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    assert p.stdout.readline().strip() == "started"
+    time.sleep(1.0)
+    p.send_signal(signal.SIGINT)
+    out, err = p.communicate(timeout=60)
+    assert out.split() == ["interrupted"], (out, err)
+
+
 # --- A controller written in Python --------------------------------------------------------------
 
 class PythonPid:
@@ -323,6 +341,21 @@ def test_a_python_pid_reproduces_the_cpp_pid_sampled_run():
     for c in theirs.column_names:  # sensors' noise and quantisers, delay, DAC: the same to the bit
         assert np.array_equal(ours[c], theirs[c]), c
     assert ours.metrics == theirs.metrics
+
+
+def test_python_controllers_in_threads_give_the_same_rows():
+    """Each sample takes the GIL back for the Python call: runs in threads interleave, and each
+    still gets its own rows."""
+    pid = tomllib.loads(PLC.read_text())["pid"]
+    make = lambda: PythonPid(pid["kp_v_per_m"], pid["ki_v_per_m_s"], pid["kd_v_s_per_m"], pid["discretisation"])
+    seeds = ["scenario.seed=1", "scenario.seed=2", "scenario.seed=3"]
+    one = [cats.run(PLC, make(), set=[SHORT, s]) for s in seeds]
+    with concurrent.futures.ThreadPoolExecutor(max_workers=3) as pool:
+        many = list(pool.map(lambda s: cats.run(PLC, make(), set=[SHORT, s]), seeds))
+    for a, b in zip(one, many):
+        for c in a.column_names:
+            assert np.array_equal(a[c], b[c]), c
+    assert not np.array_equal(one[0]["x_m"], one[1]["x_m"])  # the seeds' noise differs
 
 
 def test_a_python_controller_in_continuous_mode_is_refused():
