@@ -24,6 +24,8 @@ import numpy as np
 from . import _cats
 from ._cats import Measurement, Reference, ScenarioError, controller_names, default_compare_controllers, plant_names
 
+ScenarioError.__module__ = "cats"  # raised as cats.ScenarioError, a ValueError
+
 __all__ = [
     "Scenario", "Run", "Linearization", "Sweep", "ScenarioError", "Measurement", "Reference",
     "Tune", "load", "loads", "from_dict", "run", "compare", "linearize", "sweep", "montecarlo", "tune", "fit", "Fit",

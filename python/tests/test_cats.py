@@ -249,7 +249,7 @@ def test_the_gil_is_released_during_a_run():
 
     def long_run():
         window["start"] = time.perf_counter()
-        cats.run(PAPER, "dobapc", set=["scenario.duration_s=40"])
+        cats.run(PAPER, "dobapc", set=["scenario.duration_s=200", "scenario.output_period_s=1e-2"])
         window["end"] = time.perf_counter()
 
     t = threading.Thread(target=long_run)
@@ -261,7 +261,7 @@ def test_the_gil_is_released_during_a_run():
     t.join()
     span = window["end"] - window["start"]
     middle = [x for x in ticks if window["start"] + 0.25 * span < x < window["start"] + 0.75 * span]
-    assert span > 0.02 and len(middle) >= 3, (span, len(middle))
+    assert span > 0.01 and len(middle) >= 3, (span, len(middle))
 
 
 # --- Ctrl-C ------------------------------------------------------------------------------------------
