@@ -226,6 +226,16 @@ Scenario load_scenario(const std::filesystem::path& file, const std::vector<std:
   return read_scenario(parse_with_overrides(file, overrides, overlays), file);
 }
 
+std::vector<NumericKeyValue> scenario_numbers(const std::filesystem::path& file, const std::vector<std::string>& overrides) {
+  std::vector<NumericKeyValue> values;
+  detail::value_sink = &values;
+  struct Reset {
+    ~Reset() { detail::value_sink = nullptr; }
+  } reset;
+  (void)read_scenario(parse_with_overrides(file, overrides), file);
+  return values;
+}
+
 Scenario load_scenario_text(std::string_view text, const std::filesystem::path& file,
                             const std::vector<std::string>& overrides,
                             const std::vector<std::filesystem::path>& overlays) {
@@ -236,16 +246,6 @@ Scenario load_scenario_text(std::string_view text, const std::filesystem::path& 
   toml::table root = parse_toml_text(text, file.string());
   apply_overlays_and_overrides(root, overrides, overlays);
   return read_scenario(root, file);
-}
-
-std::vector<NumericKeyValue> scenario_numbers(const std::filesystem::path& file, const std::vector<std::string>& overrides) {
-  std::vector<NumericKeyValue> values;
-  detail::value_sink = &values;
-  struct Reset {
-    ~Reset() { detail::value_sink = nullptr; }
-  } reset;
-  (void)read_scenario(parse_with_overrides(file, overrides), file);
-  return values;
 }
 
 const std::vector<std::string>& reserved_section_names() {

@@ -82,14 +82,6 @@ struct Scenario {
                                      const std::vector<std::string>& overrides = {},
                                      const std::vector<std::filesystem::path>& overlays = {});
 
-// The same for a scenario given as TOML text (the Python module's cats.loads): `file` names it in
-// messages ("file:line: section.key: …"), gives the scenario its default name (its stem) and is
-// the folder relative paths in it ([load] type = "csv") start from (none, relative to the working
-// directory, for a bare name such as "<string>"). Text longer than a scenario file may be is an error.
-[[nodiscard]] Scenario load_scenario_text(std::string_view text, const std::filesystem::path& file,
-                                          const std::vector<std::string>& overrides = {},
-                                          const std::vector<std::filesystem::path>& overlays = {});
-
 // A real-valued key of a scenario with the value the scenario gives it (its file, --set, or the
 // default, derived defaults included) and its range.
 struct NumericKeyValue {
@@ -112,6 +104,14 @@ struct NumericKeyValue {
 // (cats writes results/<name>/ by default): 1 to 100 bytes, no '/', '\\' or control characters,
 // not starting with '.' (so never "." or ".."). The name taken from a file's stem is made valid.
 [[nodiscard]] std::string scenario_name_problem(std::string_view name);
+
+// load_scenario for a scenario given as TOML text (the Python module's cats.loads): `file` names it in
+// messages ("file:line: section.key: …"), gives the scenario its default name (its stem) and is
+// the folder relative paths in it ([load] type = "csv") start from (none, relative to the working
+// directory, for a bare name such as "<string>"). Text longer than a scenario file may be is an error.
+[[nodiscard]] Scenario load_scenario_text(std::string_view text, const std::filesystem::path& file,
+                                          const std::vector<std::string>& overrides = {},
+                                          const std::vector<std::filesystem::path>& overlays = {});
 
 // controller_names(), plant_names(), make_controller() and make_plant(): cats/registry.hpp.
 
