@@ -5,6 +5,8 @@
 # clang and libclang-rt-14-dev (libFuzzer, ASan and UBSan runtimes) are for the sanitizer and fuzz
 # job of scripts/test.sh; python3-scipy, linux-perf, valgrind and time for bench/ (vs-scipy, targets.sh);
 # gcc-arm-none-eabi for the Cortex-M/R compile of cats_embedded (tests/embedded, bench/embedded.sh).
+# pybind11-dev, python3-dev, python3-pandas and python3-pytest for the Python module and its tests
+# (CATS_BUILD_PYTHON, docs/python.md), python3-matplotlib for examples/python.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 BUILD_DIR="${1:-build}"
@@ -13,7 +15,8 @@ PACKAGES=(build-essential cmake pkg-config
           libeigen3-dev libboost-dev libtomlplusplus-dev libcli11-dev libfmt-dev nlohmann-json3-dev
           libgtest-dev libgmock-dev libbenchmark-dev gnuplot-nox libsundials-dev libnlopt-cxx-dev
           clang libclang-rt-14-dev libminizip-dev libxml2-dev
-          python3-numpy python3-scipy linux-perf valgrind time gcc-arm-none-eabi)
+          python3-numpy python3-scipy linux-perf valgrind time gcc-arm-none-eabi
+          pybind11-dev python3-dev python3-pandas python3-pytest python3-matplotlib)
 
 missing=()
 for p in "${PACKAGES[@]}"; do
@@ -28,5 +31,5 @@ if ((${#missing[@]})); then
 fi
 
 if [ "$BUILD_DIR" = "--packages-only" ]; then exit 0; fi
-cmake -S . -B "$BUILD_DIR" -DCMAKE_BUILD_TYPE=Release
+cmake -S . -B "$BUILD_DIR" -DCMAKE_BUILD_TYPE=Release -DCATS_BUILD_PYTHON=ON
 cmake --build "$BUILD_DIR" -j"$(nproc)"
