@@ -496,12 +496,15 @@ FitResult FitProblem::solve() const {
     functor.window_end = functor.simulations + std::max<std::size_t>(1, left / (windows.size() - i));
     functor.window_hit = false;
     const Eigen::VectorXd start = theta;
+    const std::size_t used_before = functor.simulations;
     Eigen::LevenbergMarquardt<LmFunctor> lm(functor);
     lm.parameters.ftol = 1e-14;  // ours: tight, so that a noise-free log is fitted to round-off
     lm.parameters.xtol = 1e-12;
     lm.parameters.maxfev = static_cast<Eigen::Index>(settings_.max_simulations);
     status = lm.minimize(theta);
     iterations += static_cast<std::size_t>(lm.iter);
+    out.window_rows.push_back(windows[i]);
+    out.window_simulations.push_back(functor.simulations - used_before);
     if (!theta.allFinite()) theta = start;
     if (functor.budget_hit || stop_requested() != 0) break;
     if (functor.window_hit && i + 1 == windows.size()) functor.budget_hit = true;

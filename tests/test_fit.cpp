@@ -200,6 +200,38 @@ TEST_F(Fit, ParameterTheLogCannotSeeIsReportedUnidentifiable) {
   EXPECT_EQ(r.singular_values[2], 0.0);
 }
 
+// The continuation's budget: every window but the last gets at most an equal share of what is
+// left, so that no early window spends it all; the last window may use the rest; the total stays
+// within the budget.
+TEST_F(Fit, EachWindowGetsAShareOfTheBudget) {
+  const auto log = make_log(kTruth);
+  FitSettings settings;
+  settings.max_simulations = 90;  // below what the first window alone would take
+  const FitProblem problem(scenario_, {}, read_fit_log(log),
+                           {parse_fit_parameter("plant.bulk_modulus_pa=5e8:2e9"),
+                            parse_fit_parameter("plant.valve_gain_m3_per_s_v_sqrt_pa=5e-8:3e-7"),
+                            parse_fit_parameter("plant.inertia_kg_m2=1e6:1e7")},
+                           settings);
+  const FitResult r = problem.solve();
+  ASSERT_GE(r.window_rows.size(), 3u);
+  ASSERT_EQ(r.window_simulations.size(), r.window_rows.size());
+  EXPECT_EQ(r.window_rows.back(), problem.log().t_s.size());
+  const std::size_t budget = settings.max_simulations - 1;  // one replay is the start's
+  std::size_t used = 0;
+  for (std::size_t i = 0; i < r.window_rows.size(); ++i) {
+    const std::size_t share = (budget - used) / (r.window_rows.size() - i);
+    if (i + 1 < r.window_rows.size()) {
+      EXPECT_LE(r.window_simulations[i], std::max<std::size_t>(1, share)) << "window " << i;
+      EXPECT_GT(r.window_simulations[i], 0u) << "window " << i;
+    }
+    used += r.window_simulations[i];
+  }
+  EXPECT_LE(used, budget);
+  EXPECT_GT(r.window_simulations.back(), 0u);  // the last window is reached and runs
+  // The first window runs into its share (it would take more): the cap is what stopped it.
+  EXPECT_EQ(r.window_simulations[0], budget / r.window_rows.size());
+}
+
 TEST_F(Fit, BadBoundsAndUnknownKeysAreInputErrors) {
   const auto log = make_log({});
   auto problem = [&](const std::string& param) {

@@ -104,6 +104,9 @@ struct FitResult {
   std::size_t residuals = 0;             // m
   std::size_t simulations = 0;           // open-loop replays run (Jacobians included)
   std::size_t iterations = 0;
+  // The continuation's windows (rows of the log) and the replays each used; a window gets an
+  // equal share of what is left of the budget, the last one all of it.
+  std::vector<std::size_t> window_rows, window_simulations;
   std::vector<std::vector<double>> fitted;  // per output, per log row, at the estimate
   // The --set overrides that give the estimates ("plant.bulk_modulus_pa=8.0000000000000000e+08").
   [[nodiscard]] std::vector<std::string> overrides() const;
