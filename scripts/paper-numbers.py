@@ -202,7 +202,7 @@ def main():
 
         z0 = [normalised(SPACE[j], best[1][j]) for j in range(n)]
         minimize(f, z0, method="Nelder-Mead", bounds=[(0.0, 1.0)] * n,
-                 options={"maxfev": a.local, "initial_simplex": None, "xatol": 1e-3, "fatol": 1e-4})
+                 options={"maxfev": a.local, "xatol": 1e-3, "fatol": 1e-4})
     shutil.rmtree(work, ignore_errors=True)
     wall = time.monotonic() - start
     best = min(points, key=lambda p: p[3])
