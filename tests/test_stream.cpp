@@ -118,6 +118,8 @@ TEST(CsvNumbers, AreFmtsShortestTextAndReadBackExactly) {
     ASSERT_TRUE(same_bits(back, v)) << text;
   }
   EXPECT_EQ(shortest(std::numeric_limits<double>::quiet_NaN()), fmt::format("{}", std::numeric_limits<double>::quiet_NaN()));
+  EXPECT_EQ(shortest(-std::numeric_limits<double>::quiet_NaN()), fmt::format("{}", -std::numeric_limits<double>::quiet_NaN()));
+  EXPECT_EQ(shortest(std::numeric_limits<double>::infinity()), fmt::format("{}", std::numeric_limits<double>::infinity()));
   EXPECT_EQ(shortest(-std::numeric_limits<double>::infinity()), "-inf");
 }
 
