@@ -101,6 +101,12 @@ class Cvode final : public Integrator {
     dky_ = N_VNew_Serial(n, ctx_);
     a_ = SUNDenseMatrix(n, n, ctx_);
     if (!y_ || !abs_ || !dky_ || !a_) return "CVODE vector or matrix allocation failed";
+    // The serial vector's fused operations (one loop for a linear combination instead of one
+    // axpy call per term: CVodeGetDky at each output instant and CVODE's predictor were a fifth
+    // of a paper.toml dobapc run). CVODE's own vectors are clones of y_ and inherit them.
+    if (N_VEnableFusedOps_Serial(y_, SUNTRUE) != 0 || N_VEnableFusedOps_Serial(dky_, SUNTRUE) != 0) {
+      return "CVODE fused vector operations could not be enabled";
+    }
     ls_ = SUNLinSol_Dense(y_, a_, ctx_);
     mem_ = CVodeCreate(CV_BDF, ctx_);
     if (!ls_ || !mem_) return "CVODE solver allocation failed";
