@@ -135,6 +135,37 @@ double RigPlant::conditioned_load_torque_nm(double t_s, const PlantCondition& c)
   return c.extra_load_torque_nm != 0.0 ? load_torque_nm(t_s) + direction_sign(t_s) * c.extra_load_torque_nm : load_torque_nm(t_s);
 }
 
+std::array<bool, kRigNodes> RigPlant::frozen_nodes(double t_s) const noexcept {
+  std::array<bool, kRigNodes> frozen{};
+  const bool ideal_circuit = r_.circuit.ideal;
+  frozen[pair_a_active(t_s) ? cap_b : cap_a] = ideal_circuit;  // the passive pair
+  frozen[valve_line] = frozen[low_line] = ideal_circuit;
+  frozen[rod_a] = frozen[rod_b] = r_.cylinders.ideal;
+  return frozen;
+}
+
+std::array<double, kRigNodes> RigPlant::chamber_volumes_m3(const std::array<double, 4>& displacement_m) const noexcept {
+  std::array<double, kRigNodes> volume{};
+  const RigCylinders& cyl = r_.cylinders;
+  const double half = cyl.stroke_m / 2.0;
+  for (std::size_t i = 0; i < 4; ++i) {
+    const std::size_t cap = kPair[i] == 0 ? cap_a : cap_b;
+    const std::size_t rod = kPair[i] == 0 ? rod_a : rod_b;
+    const double xi = displacement_m[i];
+    if (cyl.ideal) {
+      volume[cap] += p_.initial_volume_m3 + cap_area_ * xi;  // eq. (2): V0 + A·x
+    } else {
+      volume[cap] += cyl.cap_dead_volume_m3 + cyl.cap_hose_volume_m3 + cap_area_ * (half + xi);
+      volume[rod] += cyl.rod_dead_volume_m3 + cyl.rod_hose_volume_m3 + rod_area_ * (half - xi);
+    }
+  }
+  if (!r_.circuit.ideal) {
+    volume[valve_line] = r_.circuit.valve_line_volume_m3;
+    volume[low_line] = r_.circuit.low_pressure_line_volume_m3;
+  }
+  return volume;
+}
+
 RigTerms RigPlant::terms(double t_s, std::span<const double> x, double u_v, const PlantCondition& c) const noexcept {
   RigTerms k{};
   const RigCylinders& cyl = r_.cylinders;
@@ -148,9 +179,7 @@ RigTerms RigPlant::terms(double t_s, std::span<const double> x, double u_v, cons
   // Node pressures as the physics sees them. Ideal circuit: the passive pair is exactly P2.
   std::array<double, kRigNodes> p{x[2], x[3], x[4], x[5], x[6], x[7]};
   if (cir.ideal) p[passive] = p_.passive_pressure_pa;
-  k.frozen[passive] = cir.ideal;
-  k.frozen[valve_line] = k.frozen[low_line] = cir.ideal;
-  k.frozen[rod_a] = k.frozen[rod_b] = cyl.ideal;
+  k.frozen = frozen_nodes(t_s);
   const double air = c.air_fraction >= 0.0 ? c.air_fraction : r_.oil.air_fraction;
   for (std::size_t n = 0; n < kRigNodes; ++n) k.bulk_modulus_pa[n] = bulk_modulus_pa(p[n], air);
 
@@ -170,16 +199,13 @@ RigTerms RigPlant::terms(double t_s, std::span<const double> x, double u_v, cons
     k.lever_m[i] = lever;
     double f = 0.0;
     if (cyl.ideal) {
-      // eq. (2): V0 + A·x, leakage Ct·P to tank.
-      k.volume_m3[cap] += p_.initial_volume_m3 + A * xi;
+      // eq. (2): leakage Ct·P to tank (the volume V0 + A·x: chamber_volumes_m3).
       k.volume_rate_m3_per_s[cap] += A * vi;
       k.inflow_m3_per_s[cap] -= leak_in * p[cap];
       k.boundary_inflow_m3_per_s -= leak_in * p[cap];
       f = p[cap] * A;
     } else {
-      k.volume_m3[cap] += cyl.cap_dead_volume_m3 + cyl.cap_hose_volume_m3 + A * (half + xi);
       k.volume_rate_m3_per_s[cap] += A * vi;
-      k.volume_m3[rod] += cyl.rod_dead_volume_m3 + cyl.rod_hose_volume_m3 + Ar * (half - xi);
       k.volume_rate_m3_per_s[rod] -= Ar * vi;
       const double q_int = leak_in * (p[cap] - p[rod]);
       k.inflow_m3_per_s[cap] -= q_int;
@@ -202,6 +228,7 @@ RigTerms RigPlant::terms(double t_s, std::span<const double> x, double u_v, cons
     }
     k.force_n[i] = f;
   }
+  k.volume_m3 = chamber_volumes_m3(k.x_m);
 
   // Servo valve, port B (eq. 3; port A is plugged, as eq. 5 uses port B only).
   const double p_port = cir.ideal ? p[active] : p[valve_line];
@@ -240,8 +267,6 @@ RigTerms RigPlant::terms(double t_s, std::span<const double> x, double u_v, cons
     k.inflow_m3_per_s[low_line] += q_orifice - k.relief_flow_m3_per_s - q_al - q_bl;
     k.inflow_m3_per_s[cap_a] += q_av + q_al;
     k.inflow_m3_per_s[cap_b] += q_bv + q_bl;
-    k.volume_m3[valve_line] = cir.valve_line_volume_m3;
-    k.volume_m3[low_line] = cir.low_pressure_line_volume_m3;
   }
 
   // Load cylinders and bearing.
@@ -339,9 +364,13 @@ bool RigPlant::diverged(std::span<const double> x, std::string_view& why) const 
       return true;
     }
   }
-  const RigTerms k = terms(0.0, x, 0.0);
+  // Only the volumes of terms(0, x, 0): the whole terms() per step was a tenth of a rig run.
+  const std::array<bool, kRigNodes> frozen = frozen_nodes(0.0);
+  std::array<double, 4> displacement_m{};
+  for (std::size_t i = 0; i < 4; ++i) displacement_m[i] = cylinder_displacement_m(i, x[0]);
+  const std::array<double, kRigNodes> volume_m3 = chamber_volumes_m3(displacement_m);
   for (std::size_t n = 0; n < kRigNodes; ++n) {
-    if (!k.frozen[n] && !(k.volume_m3[n] > 0.0)) {
+    if (!frozen[n] && !(volume_m3[n] > 0.0)) {
       why = "a chamber volume not positive";
       return true;
     }

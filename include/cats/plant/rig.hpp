@@ -227,6 +227,10 @@ class RigPlant final : public Plant {
   // in place of [rig.oil] air_fraction.
   [[nodiscard]] double bulk_modulus_pa(double p_pa) const noexcept;
   [[nodiscard]] double bulk_modulus_pa(double p_pa, double air_fraction) const noexcept;
+  // Which nodes are held at their initial pressure at t (the ideal forms), and the chamber and
+  // line volumes at the cylinders' displacements from mid-stroke, as terms() has them.
+  [[nodiscard]] std::array<bool, kRigNodes> frozen_nodes(double t_s) const noexcept;
+  [[nodiscard]] std::array<double, kRigNodes> chamber_volumes_m3(const std::array<double, 4>& displacement_m) const noexcept;
   // True when pair I+IV is the active one at t (the directional valve's command).
   [[nodiscard]] bool pair_a_active(double t_s) const noexcept;
   // The reversal and the end of the directional valve's transition.
