@@ -136,7 +136,8 @@ if(CATS_BUILD_APP)
     pkg_check_modules(MINIZIP REQUIRED IMPORTED_TARGET minizip)
     target_link_libraries(cats_cli PRIVATE PkgConfig::MINIZIP)
   endif()
-  target_compile_definitions(cats_cli PRIVATE "CATS_INSTALL_LIBDIR=\"${CMAKE_INSTALL_LIBDIR}\"")
+  target_compile_definitions(cats_cli PRIVATE "CATS_INSTALL_LIBDIR=\"${CMAKE_INSTALL_LIBDIR}\""
+                             "CATS_VERSION_TEXT=\"${PROJECT_VERSION}\"")
   # The FMU binary `cats export fmu` embeds, beside the cats executable.
   add_subdirectory(fmu)
   add_dependencies(cats_cli cats_fmu)

@@ -2,6 +2,7 @@
 //            [--controllers A,B] [--seeds N] [--jobs N]
 //            [--metric NAME] [--threshold VALUE] [--out DIR] [--max-runs N] [--allow-failures] [--no-figures]
 #include <cmath>
+#include <fstream>
 #include <csignal>
 #include <cstdlib>
 #include <iostream>
@@ -14,35 +15,18 @@
 #include <fmt/ranges.h>
 
 #include "cats/io/results.hpp"
+#include "cats/scenario/scenario.hpp"
 #include "cats/sweep.hpp"
 #include "commands.hpp"
 #include "montecarlo_report.hpp"
 #include "plots.hpp"
 #include "progress.hpp"
+#include "sweep_cli.hpp"
 
 namespace cats::cli {
 namespace {
 
-struct Options {
-  std::string scenario;
-  std::vector<std::string> sets;
-  std::string controllers;  // set to the registry's default_compare_controllers() in register_sweep
-  std::size_t seeds = 1;
-  unsigned jobs = 0;
-  std::string metric = "max_abs_error_after_0p3s_m";
-  std::optional<double> threshold;
-  std::string out;
-  std::uint64_t max_runs = kDefaultMaxRuns;
-  bool allow_failures = false;
-  bool require_pass = false;
-  bool no_figures = false;
-  std::vector<std::string> overlays;  // --overlay FILE
-  std::vector<std::string> samples;  // --sample KEY=DIST
-  std::uint64_t runs = 0;
-  std::uint64_t sample_seed = 1;
-  bool lhs = false;
-};
-
+using Options = SweepOptions;
 
 // summary.md (also printed) and the plot (sweep.png, .svg, with sweep.gp and sweep.dat): the
 // metric, in its display unit (plots.hpp), against the first key with several values; one curve
@@ -236,8 +220,95 @@ FigureReport write_plot(const std::filesystem::path& dir, const SweepSpec& spec,
   return draw_figures(dir, {fig});
 }
 
+// The command line of this process as run (Linux: /proc/self/cmdline), for shard.json.
+std::vector<std::string> own_command_line() {
+  std::vector<std::string> words;
+  std::ifstream in("/proc/self/cmdline", std::ios::binary);
+  std::string word;
+  while (std::getline(in, word, '\0')) words.push_back(word);
+  return words;
+}
+
+// cats sweep --shard K/N: the shard's rows into sweep.csv (the lines the whole sweep's sweep.csv
+// has for them) and shard.json; summary and plot are the merge's.
+void write_shard(OutputTransaction& tx, const std::filesystem::path& dir, const SweepSpec& spec, const Options& o,
+                 SweepShard shard, std::uint64_t total, const std::vector<SweepRow>& rows, const std::string& csv,
+                 int stop) {
+  nlohmann::json errors = nlohmann::json::object();
+  const std::vector<std::size_t> which = shard_rows(static_cast<std::size_t>(total), shard);
+  for (std::size_t j = 0; j < rows.size(); ++j) {
+    if (!rows[j].error.empty()) errors[std::to_string(which[j])] = rows[j].error;  // sweep.csv's lose line breaks
+  }
+  nlohmann::json record = {
+      {"cats_version", CATS_VERSION_TEXT},
+      {"command", own_command_line()},
+      {"working_directory", std::filesystem::current_path().string()},
+      {"sweep", sweep_identity(o, spec)},
+      {"rows_total", total},
+      {"shard", {{"index", shard.index}, {"count", shard.count}}},
+      {"rows", {{"first", shard.index - 1}, {"step", shard.count}, {"count", rows.size()}}},
+      {"interrupted", stop == 0 ? nlohmann::json(nullptr)
+                                : nlohmann::json(stop == SIGINT ? "SIGINT" : stop == SIGTERM ? "SIGTERM"
+                                                                                              : fmt::format("signal {}", stop))},
+      {"errors", errors}};
+  tx.write([&] {
+    write_file(tx.dir() / "sweep.csv", csv);
+    write_file(tx.dir() / kShardRecord, record.dump(2) + "\n");
+  });
+  tx.commit();
+  std::size_t failed = 0;
+  for (const auto& r : rows) failed += r.complete ? 0 : 1;
+  std::cout << fmt::format("shard {}/{}: {} of {} runs, {} complete, {} failed; results in {}{}\n", shard.index,
+                           shard.count, rows.size(), total, rows.size() - failed, failed, dir.string(),
+                           stop != 0 ? " (interrupted: marked incomplete, rerun this shard)" : "");
+  if (failed > 0 && !o.allow_failures) {
+    std::cerr << fmt::format("cats: {} of {} runs failed (their errors are in sweep.csv); exit status {} "
+                             "(--allow-failures: 0)\n", failed, rows.size(), kExitDiverged);
+    exit_status() = kExitDiverged;
+  }
+}
+
 void cmd_sweep(const Options& o) {
   install_stop_handlers();
+  if (!o.shard.empty()) (void)parse_shard(o.shard);  // before the sweep is checked: refused at once
+  const SweepSpec spec = make_sweep_spec(o);
+  const std::optional<SweepShard> shard = o.shard.empty() ? std::nullopt : std::optional(parse_shard(o.shard));
+  const Scenario base = load_scenario(spec.scenario, {}, spec.overlays);
+  print_warnings(base);
+  const std::filesystem::path dir = o.out.empty() ? default_out(base, "sweep") : std::filesystem::path(o.out);
+  OutputTransaction tx = prepare_out_dir(dir, shard ? "sweep shard" : "sweep");
+
+  const std::uint64_t total = sweep_runs(spec);
+  std::vector<SweepRow> rows;
+  {
+    Progress bar(shard ? fmt::format("sweep {} shard {}/{}", base.name, shard->index, shard->count)
+                       : fmt::format("sweep {}", base.name), 0.0, "runs");
+    const auto progress = [&bar](std::size_t done, std::size_t n) {
+      bar.set_total(static_cast<double>(n));
+      bar(static_cast<double>(done) / static_cast<double>(n));
+    };
+    rows = shard ? run_sweep_rows(spec, shard_rows(static_cast<std::size_t>(total), *shard), o.jobs, progress)
+                 : run_sweep(spec, o.jobs, progress);
+  }
+  std::size_t failed = 0;
+  for (const auto& r : rows) failed += r.complete ? 0 : 1;
+  std::string csv = sweep_csv(spec, rows);
+  const int stop = stop_requested();
+  if (stop != 0) {  // a signal: the runs still going stopped, and those not started ran no further than t = 0
+    csv += fmt::format("# incomplete: interrupted by {}; {} of {} runs complete\n",
+                       stop == SIGINT ? "SIGINT" : stop == SIGTERM ? "SIGTERM" : fmt::format("signal {}", stop),
+                       rows.size() - failed, rows.size());
+  }
+  if (shard) {
+    write_shard(tx, dir, spec, o, *shard, total, rows, csv, stop);
+  } else {
+    write_sweep_result(tx, dir, spec, rows, o, csv, stop);
+  }
+}
+
+}  // namespace
+
+SweepSpec make_sweep_spec(const SweepOptions& o) {
   SweepSpec spec;
   spec.scenario = o.scenario;
   spec.overlays.assign(o.overlays.begin(), o.overlays.end());
@@ -254,44 +325,27 @@ void cmd_sweep(const Options& o) {
   spec.seeds = o.seeds;
   spec.max_runs = o.max_runs;
   validate_sweep(spec);
-  {
-    const Scenario base = load_scenario(spec.scenario, {}, spec.overlays);
-    bool known = false;
-    std::vector<std::string> names;
-    for (const auto& c : spec.controllers) {
-      for (const auto& n : metric_names(base, c)) {
-        known = known || n == o.metric;
-        if (std::find(names.begin(), names.end(), n) == names.end()) names.push_back(n);
-      }
-    }
-    if (!known) {
-      throw ScenarioError(fmt::format("--metric {}: no such metric (known: {})", o.metric, fmt::join(names, ", ")));
-    }
-  }
   const Scenario base = load_scenario(spec.scenario, {}, spec.overlays);
-  print_warnings(base);
-  const std::filesystem::path dir = o.out.empty() ? default_out(base, "sweep") : std::filesystem::path(o.out);
-  OutputTransaction tx = prepare_out_dir(dir, "sweep");
-
-  std::vector<SweepRow> rows;
-  {
-    Progress bar(fmt::format("sweep {}", base.name), 0.0, "runs");
-    rows = run_sweep(spec, o.jobs, [&bar](std::size_t done, std::size_t total) {
-      bar.set_total(static_cast<double>(total));
-      bar(static_cast<double>(done) / static_cast<double>(total));
-    });
+  bool known = false;
+  std::vector<std::string> names;
+  for (const auto& c : spec.controllers) {
+    for (const auto& n : metric_names(base, c)) {
+      known = known || n == o.metric;
+      if (std::find(names.begin(), names.end(), n) == names.end()) names.push_back(n);
+    }
   }
+  if (!known) {
+    throw ScenarioError(fmt::format("--metric {}: no such metric (known: {})", o.metric, fmt::join(names, ", ")));
+  }
+  return spec;
+}
+
+void write_sweep_result(OutputTransaction& tx, const std::filesystem::path& dir, const SweepSpec& spec,
+                        const std::vector<SweepRow>& rows, const SweepOptions& o, const std::string& csv, int stop) {
   std::size_t failed = 0, spec_failed = 0;
   for (const auto& r : rows) {
     failed += r.complete ? 0 : 1;
     spec_failed += r.ran && r.spec.pass ? 0 : 1;
-  }
-  std::string csv = sweep_csv(spec, rows);
-  const int stop = stop_requested();
-  if (stop != 0) {  // a signal: the runs still going stopped, and those not started ran no further than t = 0
-    csv += fmt::format("# incomplete: interrupted by {}; {} of {} runs complete\n",
-                       stop == SIGINT ? "SIGINT" : stop == SIGTERM ? "SIGTERM" : fmt::format("signal {}", stop),
-                       rows.size() - failed, rows.size());
   }
   tx.write([&] {
     write_file(tx.dir() / "sweep.csv", csv);
@@ -327,7 +381,80 @@ void cmd_sweep(const Options& o) {
   }
 }
 
-}  // namespace
+std::string scenario_hash(const SweepSpec& spec) {
+  std::string text;
+  try {
+    text = merged_scenario_toml(spec.scenario, {}, spec.overlays);
+  } catch (const ScenarioError&) {  // a csv signal: the files' bytes
+    for (const auto& file : [&] {
+           std::vector<std::filesystem::path> files = {spec.scenario};
+           files.insert(files.end(), spec.overlays.begin(), spec.overlays.end());
+           return files;
+         }()) {
+      std::ifstream in(file, std::ios::binary);
+      text += std::string(std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>());
+      text += '\0';
+    }
+  }
+  std::uint64_t h = 0xcbf29ce484222325ULL;  // 64-bit FNV-1a: a fingerprint, not a defence against forgery
+  for (const char c : text) {
+    h ^= static_cast<unsigned char>(c);
+    h *= 0x100000001b3ULL;
+  }
+  return fmt::format("fnv1a64:{:016x}", h);
+}
+
+nlohmann::json sweep_identity(const SweepOptions& o, const SweepSpec& spec) {
+  return {{"scenario", o.scenario},
+          {"scenario_hash", scenario_hash(spec)},
+          {"overlay", o.overlays},
+          {"set", o.sets},
+          {"sample", o.samples},
+          {"runs", o.runs},
+          {"seed", o.sample_seed},
+          {"lhs", o.lhs},
+          {"controllers", spec.controllers},
+          {"seeds", o.seeds},
+          {"max_runs", o.max_runs},
+          {"metric", o.metric},
+          {"threshold", o.threshold ? nlohmann::json(*o.threshold) : nlohmann::json(nullptr)},
+          {"allow_failures", o.allow_failures},
+          {"require_pass", o.require_pass},
+          {"no_figures", o.no_figures}};
+}
+
+SweepOptions sweep_options_from_json(const nlohmann::json& sweep, const std::string& where) {
+  SweepOptions o;
+  auto get = [&]<class T>(const char* key, T& value) {
+    try {
+      value = sweep.at(key).get<T>();
+    } catch (const nlohmann::json::exception&) {
+      throw ScenarioError(fmt::format("{}: sweep.{}: missing, or not the expected type", where, key));
+    }
+  };
+  get("scenario", o.scenario);
+  get("overlay", o.overlays);
+  get("set", o.sets);
+  get("sample", o.samples);
+  get("runs", o.runs);
+  get("seed", o.sample_seed);
+  get("lhs", o.lhs);
+  std::vector<std::string> controllers;
+  get("controllers", controllers);
+  o.controllers = fmt::format("{}", fmt::join(controllers, ","));
+  get("seeds", o.seeds);
+  get("max_runs", o.max_runs);
+  get("metric", o.metric);
+  if (sweep.contains("threshold") && !sweep["threshold"].is_null()) {
+    double t = 0.0;
+    get("threshold", t);
+    o.threshold = t;
+  }
+  get("allow_failures", o.allow_failures);
+  get("require_pass", o.require_pass);
+  get("no_figures", o.no_figures);
+  return o;
+}
 
 void register_sweep(CLI::App& app) {
   static Options o;
@@ -374,6 +501,9 @@ void register_sweep(CLI::App& app) {
                 fmt::format("Exit {} when any run fails the scenario's [spec] (docs/spec.md); a run that did not "
                             "complete exits 3 first, unless --allow-failures", kExitSpecFailed));
   cmd->add_flag("--no-figures", o.no_figures, "Write sweep.csv and summary.md only: no gnuplot plot");
+  cmd->add_option("--shard", o.shard,
+                  "Run only shard K of N: the rows i with i mod N = K-1; writes that share of sweep.csv and "
+                  "shard.json, for cats merge (docs/slurm.md)");
   add_progress_options(cmd);
   cmd->callback([] { guarded([] { cmd_sweep(o); }); });
 }

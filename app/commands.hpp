@@ -27,6 +27,7 @@ void register_run(CLI::App& app);
 void register_compare(CLI::App& app);
 void register_linearize(CLI::App& app);
 void register_sweep(CLI::App& app);
+void register_merge(CLI::App& app);  // cmd_merge.cpp: cats sweep --shard's shards into one result
 void register_list(CLI::App& app);
 void register_tune(CLI::App& app);
 void register_fit(CLI::App& app);

@@ -17,6 +17,7 @@ int main(int argc, char** argv) {
   cats::cli::register_compare(app);
   cats::cli::register_linearize(app);
   cats::cli::register_sweep(app);
+  cats::cli::register_merge(app);
   cats::cli::register_tune(app);
   cats::cli::register_fit(app);
   cats::cli::register_export(app);

@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <atomic>
+#include <charconv>
 #include <cmath>
 #include <limits>
 #include <mutex>
@@ -216,19 +217,15 @@ std::vector<std::string> metric_names(const Scenario& scenario, const std::strin
   return cats::metric_names(trajectory_columns(*make_controller(scenario, controller)), kBaseColumns);
 }
 
-std::vector<SweepRow> run_sweep(const SweepSpec& spec, unsigned jobs, const SweepProgressFn& progress) {
-  const std::vector<Plan> plans = plan_runs(spec);  // throws for a sweep above max_runs
-  const std::size_t total = plans.size();
-  std::vector<SweepRow> rows(total);
+namespace {
 
-  // The scenario of each run is loaded by the worker that runs it (memory stays bounded by the
-  // number of threads, not the size of the grid). A rejected point fills its row with the error,
-  // and the row still gets the seed it would have had.
-  const std::uint64_t base_seed = load_scenario(spec.scenario, {}, spec.overlays).seed;
+// The rows of `plans` with what the sweep's definition fixes: values, controller, draw and drawn.
+std::vector<SweepRow> planned_rows(const SweepSpec& spec, const std::vector<Plan>& plans) {
   const MonteCarloSpec& mc = spec.monte_carlo;
   const std::vector<std::vector<double>> draws =
       mc.active() ? draw_samples(mc) : std::vector<std::vector<double>>{};  // up front: --jobs changes none
-  for (std::size_t i = 0; i < total; ++i) {
+  std::vector<SweepRow> rows(plans.size());
+  for (std::size_t i = 0; i < plans.size(); ++i) {
     SweepRow& row = rows[i];
     row.values.assign(spec.axes.size(), {});
     for (std::size_t a = 0; a < spec.axes.size(); ++a) {
@@ -241,6 +238,61 @@ std::vector<SweepRow> run_sweep(const SweepSpec& spec, unsigned jobs, const Swee
                                                                        : std::numeric_limits<double>::quiet_NaN());
     }
   }
+  return rows;
+}
+
+}  // namespace
+
+std::vector<SweepRow> plan_sweep(const SweepSpec& spec) { return planned_rows(spec, plan_runs(spec)); }
+
+SweepShard parse_shard(std::string_view text) {
+  const auto slash = text.find('/');
+  auto integer = [&](std::string_view t, std::uint64_t& v) {
+    const auto [end, ec] = std::from_chars(t.data(), t.data() + t.size(), v);
+    return !t.empty() && ec == std::errc() && end == t.data() + t.size();
+  };
+  SweepShard s;
+  if (slash == std::string_view::npos || !integer(text.substr(0, slash), s.index) ||
+      !integer(text.substr(slash + 1), s.count) || s.index < 1 || s.index > s.count || s.count > kMaxShards) {
+    throw ScenarioError(fmt::format("--shard {}: expected K/N with integers 1 <= K <= N <= {}", text, kMaxShards));
+  }
+  return s;
+}
+
+std::vector<std::size_t> shard_rows(std::size_t total, SweepShard shard) {
+  std::vector<std::size_t> rows;
+  if (shard.index < 1 || shard.index > shard.count) return rows;
+  const std::uint64_t n = shard.count;
+  rows.reserve(static_cast<std::size_t>(total / n + 1));
+  for (std::uint64_t i = shard.index - 1; i < total; i += n) rows.push_back(static_cast<std::size_t>(i));
+  return rows;
+}
+
+std::vector<SweepRow> run_sweep(const SweepSpec& spec, unsigned jobs, const SweepProgressFn& progress) {
+  std::vector<std::size_t> all(static_cast<std::size_t>(sweep_runs(spec)));
+  for (std::size_t i = 0; i < all.size(); ++i) all[i] = i;
+  return run_sweep_rows(spec, all, jobs, progress);
+}
+
+std::vector<SweepRow> run_sweep_rows(const SweepSpec& spec, const std::vector<std::size_t>& which, unsigned jobs,
+                                     const SweepProgressFn& progress) {
+  const std::vector<Plan> all_plans = plan_runs(spec);  // throws for a sweep above max_runs
+  std::vector<Plan> plans;
+  plans.reserve(which.size());
+  for (const std::size_t i : which) {
+    if (i >= all_plans.size()) {
+      throw ScenarioError(fmt::format("row {} of a sweep of {} rows: no such row", i, all_plans.size()));
+    }
+    plans.push_back(all_plans[i]);
+  }
+  const std::size_t total = plans.size();
+  std::vector<SweepRow> rows = planned_rows(spec, plans);
+
+  // The scenario of each run is loaded by the worker that runs it (memory stays bounded by the
+  // number of threads, not the size of the grid). A rejected point fills its row with the error,
+  // and the row still gets the seed it would have had.
+  const std::uint64_t base_seed = load_scenario(spec.scenario, {}, spec.overlays).seed;
+  const MonteCarloSpec& mc = spec.monte_carlo;
 
   std::atomic<std::size_t> next{0};
   std::mutex progress_mutex;
@@ -297,45 +349,163 @@ std::vector<SweepRow> run_sweep(const SweepSpec& spec, unsigned jobs, const Swee
   return rows;
 }
 
-std::string sweep_csv(const SweepSpec& spec, const std::vector<SweepRow>& rows) {
+SweepCsv::SweepCsv(const SweepSpec& spec) : spec_(&spec) {
   // The metric columns: the union over the controllers, in first-seen order.
-  std::vector<std::string> metrics;
   const Scenario base = load_scenario(spec.scenario, {}, spec.overlays);
   for (const auto& c : spec.controllers) {
+    std::vector<std::size_t> own;
     for (auto& name : metric_names(base, c)) {
-      if (std::find(metrics.begin(), metrics.end(), name) == metrics.end()) metrics.push_back(std::move(name));
+      auto it = std::find(metrics_.begin(), metrics_.end(), name);
+      if (it == metrics_.end()) it = metrics_.insert(metrics_.end(), std::move(name));
+      own.push_back(static_cast<std::size_t>(it - metrics_.begin()));
     }
+    own_.push_back(std::move(own));
   }
+}
+
+std::string SweepCsv::header() const {
+  const SweepSpec& spec = *spec_;
   std::string text;
   for (const auto& axis : spec.axes) text += axis.key + ",";
   if (spec.monte_carlo.active()) text += "draw,";
   for (const auto& s : spec.monte_carlo.keys) text += s.key + ",";
   text += "seed,controller,complete,error,end_time_s,integrator_steps";
-  for (const auto& m : metrics) text += "," + m;
+  for (const auto& m : metrics_) text += "," + m;
   text += ",spec_pass,spec_violation,spec_violations,wall_time_s\n";
-  for (const SweepRow& row : rows) {
-    for (const auto& v : row.values) text += (v.empty() ? std::string() : csv_quote(v)) + ",";
-    if (spec.monte_carlo.active()) text += fmt::format("{},", row.draw);
-    for (const double v : row.drawn) text += std::isnan(v) ? std::string(",") : fmt::format("{},", v);
-    text += fmt::format("{},{},{},{},", row.seed, row.controller, row.complete ? "true" : "false", csv_quote(row.error));
-    if (row.ran) {
-      text += fmt::format("{},{}", row.end_time_s, row.steps);
-    } else {
-      text += ",";
-    }
-    for (const auto& m : metrics) {
-      text += ',';
-      const auto it = std::find_if(row.metrics.begin(), row.metrics.end(), [&](const auto& kv) { return kv.first == m; });
-      if (it != row.metrics.end()) text += fmt::format("{}", it->second);
-    }
-    if (row.ran) {
-      text += fmt::format(",{},{},{}", row.spec.pass ? "true" : "false", row.spec.violation,
-                          csv_quote(violated_keys(row.spec, ";")));
-    } else {
-      text += ",,,";
-    }
-    text += row.ran ? fmt::format(",{}\n", row.wall_time_s) : ",\n";
+  return text;
+}
+
+std::string SweepCsv::row(const SweepRow& row) const {
+  std::string text;
+  for (const auto& v : row.values) text += (v.empty() ? std::string() : csv_quote(v)) + ",";
+  if (spec_->monte_carlo.active()) text += fmt::format("{},", row.draw);
+  for (const double v : row.drawn) text += std::isnan(v) ? std::string(",") : fmt::format("{},", v);
+  text += fmt::format("{},{},{},{},", row.seed, row.controller, row.complete ? "true" : "false", csv_quote(row.error));
+  if (row.ran) {
+    text += fmt::format("{},{}", row.end_time_s, row.steps);
+  } else {
+    text += ",";
   }
+  for (const auto& m : metrics_) {
+    text += ',';
+    const auto it = std::find_if(row.metrics.begin(), row.metrics.end(), [&](const auto& kv) { return kv.first == m; });
+    if (it != row.metrics.end()) text += fmt::format("{}", it->second);
+  }
+  if (row.ran) {
+    text += fmt::format(",{},{},{}", row.spec.pass ? "true" : "false", row.spec.violation,
+                        csv_quote(violated_keys(row.spec, ";")));
+  } else {
+    text += ",,,";
+  }
+  text += row.ran ? fmt::format(",{}\n", row.wall_time_s) : ",\n";
+  return text;
+}
+
+namespace {
+
+// The fields of one CSV line: a field in double quotes may hold commas and doubled quotes.
+// Nothing on a malformed line (a quote inside a bare field, text after a closing quote).
+std::optional<std::vector<std::string>> csv_fields(std::string_view line) {
+  std::vector<std::string> fields;
+  std::size_t i = 0;
+  while (true) {
+    std::string f;
+    if (i < line.size() && line[i] == '"') {
+      ++i;
+      while (true) {
+        if (i >= line.size()) return std::nullopt;
+        if (line[i] == '"') {
+          if (i + 1 < line.size() && line[i + 1] == '"') {
+            f += '"';
+            i += 2;
+            continue;
+          }
+          ++i;
+          break;
+        }
+        f += line[i++];
+      }
+      if (i < line.size() && line[i] != ',') return std::nullopt;
+    } else {
+      const std::size_t comma = std::min(line.find(',', i), line.size());
+      f.assign(line.substr(i, comma - i));
+      if (f.find('"') != std::string::npos) return std::nullopt;
+      i = comma;
+    }
+    fields.push_back(std::move(f));
+    if (i >= line.size()) return fields;
+    ++i;  // the comma
+  }
+}
+
+template <class T>
+bool parse_number(const std::string& text, T& value) {
+  const auto [end, ec] = std::from_chars(text.data(), text.data() + text.size(), value);
+  return !text.empty() && ec == std::errc() && end == text.data() + text.size();
+}
+
+}  // namespace
+
+std::string SweepCsv::parse_row(std::string_view line, SweepRow& row) const {
+  const SweepSpec& spec = *spec_;
+  const auto parsed = csv_fields(line);
+  if (!parsed) return "not a line of CSV fields (a stray or unclosed double quote)";
+  const std::vector<std::string>& f = *parsed;
+  const std::size_t first = spec.axes.size() + (spec.monte_carlo.active() ? 1 : 0) + spec.monte_carlo.keys.size();
+  const std::size_t expected = first + 6 + metrics_.size() + 4;
+  if (f.size() != expected) return fmt::format("{} fields, expected {}", f.size(), expected);
+  const auto c = std::find(spec.controllers.begin(), spec.controllers.end(), row.controller);
+  if (c == spec.controllers.end()) return fmt::format("controller '{}' is not one of the sweep's", row.controller);
+  const std::vector<std::size_t>& own = own_[static_cast<std::size_t>(c - spec.controllers.begin())];
+  std::size_t k = first;
+  if (!parse_number(f[k++], row.seed)) return fmt::format("seed '{}': not an integer", f[k - 1]);
+  ++k;  // the controller: planned, and checked by the round trip below
+  row.complete = f[k++] == "true";
+  row.error = f[k++];
+  row.ran = !f[k].empty();
+  row.end_time_s = 0.0;
+  row.steps = 0;
+  if (row.ran && !parse_number(f[k], row.end_time_s)) return fmt::format("end_time_s '{}': not a number", f[k]);
+  ++k;
+  if (row.ran && !parse_number(f[k], row.steps)) return fmt::format("integrator_steps '{}': not an integer", f[k]);
+  ++k;
+  row.metrics.clear();
+  for (const std::size_t m : own) {  // the controller's own order, as its run produced them
+    const std::string& text = f[k + m];
+    if (text.empty()) continue;
+    double v = 0.0;
+    if (!parse_number(text, v)) return fmt::format("{} '{}': not a number", metrics_[m], text);
+    row.metrics.emplace_back(metrics_[m], v);
+  }
+  k += metrics_.size();
+  row.spec = SpecResult{};
+  row.wall_time_s = 0.0;
+  if (row.ran) {
+    row.spec.pass = f[k] == "true";
+    if (!parse_number(f[k + 1], row.spec.violation)) return fmt::format("spec_violation '{}': not a number", f[k + 1]);
+    for (std::size_t b = 0; b < f[k + 2].size();) {
+      const std::size_t e = std::min(f[k + 2].find(';', b), f[k + 2].size());
+      row.spec.violations.push_back({f[k + 2].substr(b, e - b), std::numeric_limits<double>::quiet_NaN(),
+                                     std::numeric_limits<double>::quiet_NaN()});
+      b = e + 1;
+    }
+    if (!parse_number(f[k + 3], row.wall_time_s)) return fmt::format("wall_time_s '{}': not a number", f[k + 3]);
+  }
+  std::string again = this->row(row);
+  again.pop_back();
+  if (again != line) {
+    std::size_t at = 0;
+    while (at < again.size() && at < line.size() && again[at] == line[at]) ++at;
+    return fmt::format("it is not this sweep's row (from character {}: '{}', expected '{}')", at + 1,
+                       line.substr(at, 40), std::string_view(again).substr(at, 40));
+  }
+  return "";
+}
+
+std::string sweep_csv(const SweepSpec& spec, const std::vector<SweepRow>& rows) {
+  const SweepCsv csv(spec);
+  std::string text = csv.header();
+  for (const SweepRow& row : rows) text += csv.row(row);
   return text;
 }
 

@@ -80,6 +80,21 @@ struct SweepRow {
 // with a bad value is not an error here: it becomes a failed row.
 void validate_sweep(const SweepSpec& spec);
 
+// Sharding (cats sweep --shard K/N, cats merge; docs/slurm.md). Row i of the grid order (0-based,
+// the order of sweep.csv) belongs to shard K of N (1 ≤ K ≤ N) exactly when i mod N = K − 1: round
+// robin rather than contiguous blocks, so that the rows of one region of the grid (one grid point's
+// draws, one value of the slowest axis), which may all run long, are spread over every shard.
+// Every column but wall_time_s of a row is the same whichever shard runs it.
+inline constexpr std::uint64_t kMaxShards = 1000000;
+struct SweepShard {
+  std::uint64_t index = 1;  // K, 1 … count
+  std::uint64_t count = 1;  // N
+};
+// "K/N" → shard. Throws ScenarioError unless K and N are integers with 1 ≤ K ≤ N ≤ kMaxShards.
+[[nodiscard]] SweepShard parse_shard(std::string_view text);
+// The rows of shard K of N among `total`, increasing: K − 1, K − 1 + N, … (empty when K > total).
+[[nodiscard]] std::vector<std::size_t> shard_rows(std::size_t total, SweepShard shard);
+
 // Called from the worker threads (serialised by the sweep) after each run.
 using SweepProgressFn = std::function<void(std::size_t done, std::size_t total)>;
 
@@ -89,6 +104,16 @@ using SweepProgressFn = std::function<void(std::size_t done, std::size_t total)>
 [[nodiscard]] std::vector<SweepRow> run_sweep(const SweepSpec& spec, unsigned jobs,
                                               const SweepProgressFn& progress = {});
 
+// Runs only the rows `which` of the grid order (increasing indices below sweep_runs(spec), e.g.
+// shard_rows), on `jobs` threads, and returns them in that order; each is the row run_sweep gives
+// at its index. Throws ScenarioError as run_sweep does, and for an index out of range.
+[[nodiscard]] std::vector<SweepRow> run_sweep_rows(const SweepSpec& spec, const std::vector<std::size_t>& which,
+                                                   unsigned jobs, const SweepProgressFn& progress = {});
+
+// Every row of the sweep with only what its definition fixes (values, draw, drawn, controller):
+// nothing is run. cats merge fills in the rest from the shards' sweep.csv (SweepCsv::parse_row).
+[[nodiscard]] std::vector<SweepRow> plan_sweep(const SweepSpec& spec);
+
 // The metric names a controller's runs produce, in metrics.json order.
 [[nodiscard]] std::vector<std::string> metric_names(const Scenario& scenario, const std::string& controller);
 
@@ -97,6 +122,27 @@ using SweepProgressFn = std::function<void(std::size_t done, std::size_t total)>
 // metric (the union over the sweep's controllers; empty where a run has none), spec_pass,
 // spec_violation, spec_violations (the violated keys, ';'-separated; docs/spec.md), wall_time_s last.
 [[nodiscard]] std::string sweep_csv(const SweepSpec& spec, const std::vector<SweepRow>& rows);
+
+// sweep.csv a line at a time: sweep_csv(spec, rows) is header() and then row(r) of every row.
+class SweepCsv {
+ public:
+  // Loads the base scenario for the metric columns (ScenarioError as load_scenario).
+  explicit SweepCsv(const SweepSpec& spec);
+  [[nodiscard]] std::string header() const;    // with its '\n'
+  [[nodiscard]] std::string row(const SweepRow& row) const;  // with its '\n'
+  // Reads one line (without its '\n') that row() wrote for a row planned as `row` is (values,
+  // draw, drawn and controller as plan_sweep gives them) into row's other fields: seed, complete,
+  // error, ran, end_time_s, steps, metrics (in metrics.json order), spec (pass, violation, the
+  // violated keys) and wall_time_s. Returns "" when row() of the result gives the line back byte for
+  // byte, else what differs (the line is then of another sweep, or damaged). An error's line breaks,
+  // which sweep.csv turns into spaces, stay spaces.
+  [[nodiscard]] std::string parse_row(std::string_view line, SweepRow& row) const;
+
+ private:
+  const SweepSpec* spec_;
+  std::vector<std::string> metrics_;                       // the columns: the union, first-seen order
+  std::vector<std::vector<std::size_t>> own_;              // per controller: its metrics' columns, in its order
+};
 
 // A CSV field: text in double quotes, a quote doubled, a line break turned into a space.
 [[nodiscard]] std::string csv_quote(const std::string& text);
