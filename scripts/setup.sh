@@ -6,7 +6,8 @@
 # job of scripts/test.sh; python3-scipy, linux-perf, valgrind and time for bench/ (vs-scipy, targets.sh);
 # gcc-arm-none-eabi for the Cortex-M/R compile of cats_embedded (tests/embedded, bench/embedded.sh).
 # pybind11-dev, python3-dev, python3-pandas and python3-pytest for the Python module and its tests
-# (CATS_BUILD_PYTHON, docs/python.md), python3-matplotlib for examples/python.
+# (CATS_BUILD_PYTHON, docs/python.md), python3-matplotlib for examples/python. slurm-wlm and munge
+# for the single-node Slurm of tests/slurm (docs/slurm.md).
 set -euo pipefail
 cd "$(dirname "$0")/.."
 BUILD_DIR="${1:-build}"
@@ -16,7 +17,8 @@ PACKAGES=(build-essential cmake pkg-config
           libgtest-dev libgmock-dev libbenchmark-dev gnuplot-nox libsundials-dev libnlopt-cxx-dev
           clang libclang-rt-14-dev libminizip-dev libxml2-dev
           python3-numpy python3-scipy linux-perf valgrind time gcc-arm-none-eabi
-          pybind11-dev python3-dev python3-pandas python3-pytest python3-matplotlib)
+          pybind11-dev python3-dev python3-pandas python3-pytest python3-matplotlib
+          slurm-wlm munge)
 
 missing=()
 for p in "${PACKAGES[@]}"; do

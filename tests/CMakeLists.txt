@@ -55,3 +55,14 @@ add_test(NAME embedded_freestanding_arm
   COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/embedded/freestanding.sh ${PROJECT_SOURCE_DIR}/embedded
           ${CMAKE_C_COMPILER} ${CMAKE_CXX_COMPILER} arm)
 set_tests_properties(embedded_freestanding_arm PROPERTIES SKIP_RETURN_CODE 77)
+
+# A real single-node Slurm (munged, slurmctld, slurmd of Debian's munge and slurm-wlm, configured in
+# a temporary folder) runs scripts/slurm-sweep.sh: a 4-shard sweep and its merge, a cancelled shard
+# that the merge names, its rerun (docs/slurm.md). Skipped (77) without the binaries. Not in the
+# sanitize build: it drives the same cats sweep and merge as test_shard, which runs there, and
+# would only add its ~15 s of daemons and scheduling.
+if(TARGET cats_cli AND NOT CATS_SANITIZE)
+  add_test(NAME slurm_sweep COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/slurm/test_slurm_sweep.sh
+                                    $<TARGET_FILE:cats_cli> ${PROJECT_SOURCE_DIR})
+  set_tests_properties(slurm_sweep PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 300)
+endif()
