@@ -1,9 +1,9 @@
 // cats sweep SCENARIO --set KEY=V1,V2,… [--set …] [--sample KEY=DIST --runs N [--seed S] [--lhs]] [--overlay FILE]
 //            [--controllers A,B] [--seeds N] [--jobs N]
-//            [--metric NAME] [--threshold VALUE] [--out DIR] [--max-runs N] [--allow-failures] [--no-figures]
+//            [--metric NAME] [--threshold VALUE] [--out DIR] [--max-runs N] [--allow-failures] [--no-figures] [--shard K/N]
 #include <cmath>
-#include <fstream>
 #include <csignal>
+#include <fstream>
 #include <cstdlib>
 #include <iostream>
 #include <limits>
@@ -220,6 +220,10 @@ FigureReport write_plot(const std::filesystem::path& dir, const SweepSpec& spec,
   return draw_figures(dir, {fig});
 }
 
+std::string signal_name(int signal) {
+  return signal == SIGINT ? "SIGINT" : signal == SIGTERM ? "SIGTERM" : fmt::format("signal {}", signal);
+}
+
 // The command line of this process as run (Linux: /proc/self/cmdline), for shard.json.
 std::vector<std::string> own_command_line() {
   std::vector<std::string> words;
@@ -247,9 +251,7 @@ void write_shard(OutputTransaction& tx, const std::filesystem::path& dir, const 
       {"rows_total", total},
       {"shard", {{"index", shard.index}, {"count", shard.count}}},
       {"rows", {{"first", shard.index - 1}, {"step", shard.count}, {"count", rows.size()}}},
-      {"interrupted", stop == 0 ? nlohmann::json(nullptr)
-                                : nlohmann::json(stop == SIGINT ? "SIGINT" : stop == SIGTERM ? "SIGTERM"
-                                                                                              : fmt::format("signal {}", stop))},
+      {"interrupted", stop == 0 ? nlohmann::json(nullptr) : nlohmann::json(signal_name(stop))},
       {"errors", errors}};
   tx.write([&] {
     write_file(tx.dir() / "sweep.csv", csv);
@@ -295,8 +297,7 @@ void cmd_sweep(const Options& o) {
   std::string csv = sweep_csv(spec, rows);
   const int stop = stop_requested();
   if (stop != 0) {  // a signal: the runs still going stopped, and those not started ran no further than t = 0
-    csv += fmt::format("# incomplete: interrupted by {}; {} of {} runs complete\n",
-                       stop == SIGINT ? "SIGINT" : stop == SIGTERM ? "SIGTERM" : fmt::format("signal {}", stop),
+    csv += fmt::format("# incomplete: interrupted by {}; {} of {} runs complete\n", signal_name(stop),
                        rows.size() - failed, rows.size());
   }
   if (shard) {

@@ -89,10 +89,12 @@ else
   if [ -z "$cats" ] && [ -x "$(dirname "$0")/../build/cats" ]; then cats="$(dirname "$0")/../build/cats"; fi
   [ -n "$cats" ] && [ -x "$cats" ] || die "no cats executable: give --cats PATH or set CATS"
   cats="$(cd "$(dirname "$cats")" && pwd)/$(basename "$cats")"
-  mkdir -p "$out/logs" "$out/shards"
-  printf '%s\0' "$@" > "$out/sweep-args"
-  printf '%s\n' "$cats" > "$out/cats-path"
-  printf '%s\n' "$shards" > "$out/shard-count"
+  if ((dry_run == 0)); then
+    mkdir -p "$out/logs" "$out/shards"
+    printf '%s\0' "$@" > "$out/sweep-args"
+    printf '%s\n' "$cats" > "$out/cats-path"
+    printf '%s\n' "$shards" > "$out/shard-count"
+  fi
   array="1-$shards"
 fi
 [ -z "$max_parallel" ] || array="$array%$max_parallel"

@@ -8,7 +8,7 @@
 #      time limit does), the merge job runs (afterany) and fails naming shard 3/4; the shard is
 #      resubmitted alone (--rerun 3) and the new merge gives the one-machine result.
 # Every daemon it started is stopped by its process id. Exit 77 (skipped) when the Slurm or munge
-# binaries are absent.
+# binaries are absent, or when not run as root (slurmd must be).
 # Usage: test_slurm_sweep.sh CATS_EXECUTABLE SOURCE_DIR
 set -euo pipefail
 CATS="$(realpath "$1")"
@@ -19,6 +19,10 @@ for b in munged slurmctld slurmd sbatch squeue scontrol scancel sinfo; do
     exit 77
   fi
 done
+if [ "$(id -u)" -ne 0 ]; then  # slurmd starts each job as its user: it must be root (CI is)
+  echo "skipped: slurmd must run as root"
+  exit 77
+fi
 export PATH="$PATH:/usr/sbin"
 
 # shellcheck source=local_cluster.sh
