@@ -3,13 +3,17 @@
 # on a local single-node Slurm (scripts/slurm-sweep.sh, tests/slurm/local_cluster.sh), and what
 # Slurm itself costs: the daemons' start-up, and an array of N no-op shards plus its merge job.
 # docs/slurm.md quotes its output.
-# Usage: bash bench/slurm-sweep.sh [CATS] [RUNS] [SHARDS]   (defaults: build/cats 10000 4)
+# Usage: bash bench/slurm-sweep.sh [CATS] [RUNS] [SHARDS] [CPUS]   (defaults: build/cats 10000 4 1)
+# CPUS: of each shard (slurm-sweep.sh --cpus; cats sweep --jobs). SHARDS=1 CPUS=2 is the one-machine
+# sweep as one Slurm job: on a machine shared with other work, the kernel's autogroup gives each
+# Slurm job (a session of its own) its own share of the CPUs, so compare Slurm with Slurm there.
 # Environment: CATS_SLURM_SCHED (SchedulerParameters; Slurm's own default is batch_sched_delay=3).
 set -euo pipefail
 SRC="$(cd "$(dirname "$0")/.." && pwd)"
 CATS="$(realpath "${1:-$SRC/build/cats}")"
 RUNS="${2:-10000}"
 N="${3:-4}"
+CPUS="${4:-1}"
 export PATH="$PATH:/usr/sbin"
 # shellcheck source=../tests/slurm/local_cluster.sh
 source "$SRC/tests/slurm/local_cluster.sh"
@@ -28,10 +32,10 @@ one_machine() {  # the load of other jobs varies: measured before and after the 
 one_machine
 
 t0=$(date +%s.%N)
-read -r shard_job merge_job < <(bash "$SRC/scripts/slurm-sweep.sh" --shards "$N" --out "$T/run" --cats "$CATS" \
+read -r shard_job merge_job < <(bash "$SRC/scripts/slurm-sweep.sh" --shards "$N" --cpus "$CPUS" --out "$T/run" --cats "$CATS" \
   -- "${MC[@]}" | tail -n 1)
 [ "$(wait_done "$merge_job" 3000)" = COMPLETED ] || fail "merge: $(cat "$T/run/logs/merge.out")"
-echo "local Slurm, $N shards of 1 CPU + merge, submit to merged: $(elapsed "$t0") s (load now $(cut -d' ' -f1 /proc/loadavg))"
+echo "local Slurm, $N shards of $CPUS CPU(s) + merge, submit to merged: $(elapsed "$t0") s (load now $(cut -d' ' -f1 /proc/loadavg))"
 diff <(sed 's/,[^,]*$//' "$T/one/sweep.csv") <(sed 's/,[^,]*$//' "$T/run/sweep/sweep.csv") > /dev/null &&
   echo "merged sweep.csv = one machine's, row for row (wall time aside)"
 scontrol -o show job "$shard_job" | sed -n 's/.*ArrayTaskId=\([0-9]*\).*StartTime=\([^ ]*\) EndTime=\([^ ]*\).*/  shard \1: \2 → \3/p'
