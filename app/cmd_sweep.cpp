@@ -1,6 +1,7 @@
 // cats sweep SCENARIO --set KEY=V1,V2,… [--set …] [--sample KEY=DIST --runs N [--seed S] [--lhs]] [--overlay FILE]
 //            [--controllers A,B] [--seeds N] [--jobs N]
-//            [--metric NAME] [--threshold VALUE] [--out DIR] [--max-runs N] [--allow-failures] [--no-figures] [--shard K/N]
+//            [--metric NAME] [--threshold VALUE] [--out DIR] [--max-runs N] [--allow-failures] [--no-figures]
+//            [--shard K/N]
 #include <cmath>
 #include <csignal>
 #include <fstream>
@@ -277,7 +278,9 @@ void cmd_sweep(const Options& o) {
   const std::optional<SweepShard> shard = o.shard.empty() ? std::nullopt : std::optional(parse_shard(o.shard));
   const Scenario base = load_scenario(spec.scenario, {}, spec.overlays);
   print_warnings(base);
-  const std::filesystem::path dir = o.out.empty() ? default_out(base, "sweep") : std::filesystem::path(o.out);
+  // A shard's default folder is its own: shards run side by side must not replace each other.
+  const std::string leaf = shard ? fmt::format("sweep-shard-{}-of-{}", shard->index, shard->count) : "sweep";
+  const std::filesystem::path dir = o.out.empty() ? default_out(base, leaf) : std::filesystem::path(o.out);
   OutputTransaction tx = prepare_out_dir(dir, shard ? "sweep shard" : "sweep");
 
   const std::uint64_t total = sweep_runs(spec);
@@ -504,7 +507,8 @@ void register_sweep(CLI::App& app) {
   cmd->add_flag("--no-figures", o.no_figures, "Write sweep.csv and summary.md only: no gnuplot plot");
   cmd->add_option("--shard", o.shard,
                   "Run only shard K of N: the rows i with i mod N = K-1; writes that share of sweep.csv and "
-                  "shard.json, for cats merge (docs/slurm.md)");
+                  "shard.json, for cats merge (docs/slurm.md; default --out: "
+                  "results/<scenario name>/sweep-shard-K-of-N)");
   add_progress_options(cmd);
   cmd->callback([] { guarded([] { cmd_sweep(o); }); });
 }

@@ -13,7 +13,7 @@ SRC="$(cd "$(dirname "$0")/.." && pwd)"
 CATS="$(realpath "${1:-$SRC/build/cats}")"
 RUNS="${2:-10000}"
 N="${3:-4}"
-CPUS="${4:-1}"
+SHARD_CPUS="${4:-1}"
 export PATH="$PATH:/usr/sbin"
 # shellcheck source=../tests/slurm/local_cluster.sh
 source "$SRC/tests/slurm/local_cluster.sh"
@@ -32,10 +32,10 @@ one_machine() {  # the load of other jobs varies: measured before and after the 
 one_machine
 
 t0=$(date +%s.%N)
-read -r shard_job merge_job < <(bash "$SRC/scripts/slurm-sweep.sh" --shards "$N" --cpus "$CPUS" --out "$T/run" --cats "$CATS" \
+read -r shard_job merge_job < <(bash "$SRC/scripts/slurm-sweep.sh" --shards "$N" --cpus "$SHARD_CPUS" --out "$T/run" --cats "$CATS" \
   -- "${MC[@]}" | tail -n 1)
 [ "$(wait_done "$merge_job" 3000)" = COMPLETED ] || fail "merge: $(cat "$T/run/logs/merge.out")"
-echo "local Slurm, $N shards of $CPUS CPU(s) + merge, submit to merged: $(elapsed "$t0") s (load now $(cut -d' ' -f1 /proc/loadavg))"
+echo "local Slurm, $N shards of $SHARD_CPUS CPU(s) + merge, submit to merged: $(elapsed "$t0") s (load now $(cut -d' ' -f1 /proc/loadavg))"
 diff <(sed 's/,[^,]*$//' "$T/one/sweep.csv") <(sed 's/,[^,]*$//' "$T/run/sweep/sweep.csv") > /dev/null &&
   echo "merged sweep.csv = one machine's, row for row (wall time aside)"
 scontrol -o show job "$shard_job" | sed -n 's/.*ArrayTaskId=\([0-9]*\).*StartTime=\([^ ]*\) EndTime=\([^ ]*\).*/  shard \1: \2 → \3/p'

@@ -323,6 +323,23 @@ TEST(Merge, AMissingDuplicatedForeignOrDamagedShardIsAnErrorNamingIt) {
   EXPECT_TRUE(fs::exists(out / "sweep.csv"));
 }
 
+TEST(Merge, ShardsWithoutOutWriteFoldersOfTheirOwn) {
+  if (std::string(CATS_CLI).empty()) GTEST_SKIP() << "the cats CLI is not built";
+  const test::TempDir tmp;
+  const std::string cd = "cd " + test::shell_quote(tmp.path().string()) + " && ";
+  for (int k = 1; k <= 2; ++k) {
+    const auto o = test::run_shell(cd + CATS_CLI + fmt::format(" sweep {} --no-figures --shard {}/2", kSweep, k));
+    ASSERT_EQ(o.status, 0) << o.out;
+  }
+  const fs::path one = tmp / "results/paper/sweep-shard-1-of-2", two = tmp / "results/paper/sweep-shard-2-of-2";
+  ASSERT_TRUE(fs::exists(one / "shard.json"));
+  ASSERT_TRUE(fs::exists(two / "shard.json"));
+  const auto m = test::run_shell(cd + CATS_CLI + " merge results/paper/sweep-shard-1-of-2 results/paper/sweep-shard-2-of-2");
+  ASSERT_EQ(m.status, 0) << m.out;
+  EXPECT_EQ(lines_of(test::read_text(tmp / "results/paper/sweep/sweep.csv")).size(), 1u + 12);
+  EXPECT_TRUE(fs::exists(one / "shard.json"));  // the merge's folder, results/paper/sweep, is beside them
+}
+
 TEST(Merge, AnInvalidShardIsRefusedBeforeAnythingRuns) {
   if (std::string(CATS_CLI).empty()) GTEST_SKIP() << "the cats CLI is not built";
   const test::TempDir tmp;
