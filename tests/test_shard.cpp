@@ -334,7 +334,8 @@ TEST(Merge, ShardsWithoutOutWriteFoldersOfTheirOwn) {
   const fs::path one = tmp / "results/paper/sweep-shard-1-of-2", two = tmp / "results/paper/sweep-shard-2-of-2";
   ASSERT_TRUE(fs::exists(one / "shard.json"));
   ASSERT_TRUE(fs::exists(two / "shard.json"));
-  const auto m = test::run_shell(cd + CATS_CLI + " merge results/paper/sweep-shard-1-of-2 results/paper/sweep-shard-2-of-2");
+  const auto m =
+      test::run_shell(cd + CATS_CLI + " merge results/paper/sweep-shard-1-of-2 results/paper/sweep-shard-2-of-2");
   ASSERT_EQ(m.status, 0) << m.out;
   EXPECT_EQ(lines_of(test::read_text(tmp / "results/paper/sweep/sweep.csv")).size(), 1u + 12);
   EXPECT_TRUE(fs::exists(one / "shard.json"));  // the merge's folder, results/paper/sweep, is beside them
