@@ -140,6 +140,20 @@ if(CATS_BUILD_APP)
   # The FMU binary `cats export fmu` embeds, beside the cats executable.
   add_subdirectory(fmu)
   add_dependencies(cats_cli cats_fmu)
+  # cats-serve, which `cats serve` runs (docs/serve.md): Debian's cpp-httplib, kept out of the cats
+  # command (it brings OpenSSL, zlib and brotli with it), and the page of web/ compiled in.
+  pkg_check_modules(CPPHTTPLIB REQUIRED IMPORTED_TARGET cpp-httplib)
+  include(cmake/web_assets.cmake)
+  if(CATS_WEB_ASSETS_CPP)
+    add_executable(cats_serve app/serve/main.cpp app/serve/server.cpp app/serve/pool.cpp ${CATS_WEB_ASSETS_CPP})
+    target_include_directories(cats_serve PRIVATE ${PROJECT_SOURCE_DIR}/app)
+    set_target_properties(cats_serve PROPERTIES OUTPUT_NAME cats-serve)
+    target_link_libraries(cats_serve PRIVATE cats::cats CLI11::CLI11 ${CATS_FMT} nlohmann_json::nlohmann_json
+                          PkgConfig::CPPHTTPLIB Threads::Threads)
+    cats_warnings(cats_serve)
+    add_dependencies(cats_cli cats_serve)
+    install(TARGETS cats_serve RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
+  endif()
 endif()
 
 if(CATS_BUILD_TESTS)

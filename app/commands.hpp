@@ -30,6 +30,7 @@ void register_sweep(CLI::App& app);
 void register_list(CLI::App& app);
 void register_tune(CLI::App& app);
 void register_fit(CLI::App& app);
+void register_serve(CLI::App& app);  // cmd_serve.cpp: runs cats-serve (app/serve/)
 // `cats export` (cmd_export.cpp) and its targets, each registered under it.
 void register_export(CLI::App& app);
 void register_export_c(CLI::App& export_cmd);    // cmd_export_c.cpp

@@ -21,6 +21,7 @@ int main(int argc, char** argv) {
   cats::cli::register_fit(app);
   cats::cli::register_export(app);
   cats::cli::register_list(app);
+  cats::cli::register_serve(app);
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {

@@ -227,10 +227,10 @@ Scenario load_scenario(const std::filesystem::path& file, const std::vector<std:
   return read_scenario(parse_with_overrides(file, overrides, overlays), file);
 }
 
-std::string merged_scenario_toml(const std::filesystem::path& file, const std::vector<std::string>& overrides,
-                                 const std::vector<std::filesystem::path>& overlays) {
-  toml::table root = parse_with_overrides(file, overrides, overlays);
-  (void)read_scenario(root, file);  // the merged scenario must load as it is
+namespace {
+
+// A self-contained scenario names no other file: ScenarioError for a CSV signal.
+void refuse_csv_signals(const toml::table& root, const std::filesystem::path& file) {
   for (const char* name : {"load", "reference"}) {
     const toml::table* sec = root[name].as_table();
     const std::optional<std::string> type = sec != nullptr ? (*sec)["type"].value<std::string>() : std::nullopt;
@@ -240,10 +240,40 @@ std::string merged_scenario_toml(const std::filesystem::path& file, const std::v
                                       file.string(), name));
     }
   }
+}
+
+std::string toml_text(const toml::table& root) {
   std::ostringstream out;
   out << toml::toml_formatter(root, toml::format_flags::none);
   out << "\n";
   return out.str();
+}
+
+toml::table parse_scenario_text(std::string_view text, const std::filesystem::path& file) {
+  if (text.size() > detail::kMaxScenarioBytes) {
+    throw ScenarioError(fmt::format("{}: scenario text is {} bytes, more than the {} a scenario may have", file.string(),
+                                    text.size(), detail::kMaxScenarioBytes));
+  }
+  return parse_toml_text(text, file.string());
+}
+
+}  // namespace
+
+std::string merged_scenario_toml(const std::filesystem::path& file, const std::vector<std::string>& overrides,
+                                 const std::vector<std::filesystem::path>& overlays) {
+  toml::table root = parse_with_overrides(file, overrides, overlays);
+  (void)read_scenario(root, file);  // the merged scenario must load as it is
+  refuse_csv_signals(root, file);
+  return toml_text(root);
+}
+
+std::string merged_scenario_toml_text(std::string_view text, const std::filesystem::path& file,
+                                      const std::vector<std::string>& overrides) {
+  toml::table root = parse_scenario_text(text, file);
+  apply_overlays_and_overrides(root, overrides, {});
+  refuse_csv_signals(root, file);  // before reading: reading a CSV signal opens its file
+  (void)read_scenario(root, file);
+  return toml_text(root);
 }
 
 std::vector<NumericKeyValue> scenario_numbers(const std::filesystem::path& file, const std::vector<std::string>& overrides) {
@@ -259,13 +289,19 @@ std::vector<NumericKeyValue> scenario_numbers(const std::filesystem::path& file,
 Scenario load_scenario_text(std::string_view text, const std::filesystem::path& file,
                             const std::vector<std::string>& overrides,
                             const std::vector<std::filesystem::path>& overlays) {
-  if (text.size() > detail::kMaxScenarioBytes) {
-    throw ScenarioError(fmt::format("{}: scenario text is {} bytes, more than the {} a scenario may have", file.string(),
-                                    text.size(), detail::kMaxScenarioBytes));
-  }
-  toml::table root = parse_toml_text(text, file.string());
+  toml::table root = parse_scenario_text(text, file);
   apply_overlays_and_overrides(root, overrides, overlays);
   return read_scenario(root, file);
+}
+
+std::vector<NumericKeyValue> scenario_numbers_text(std::string_view text, const std::filesystem::path& file) {
+  std::vector<NumericKeyValue> values;
+  detail::value_sink = &values;
+  struct Reset {
+    ~Reset() { detail::value_sink = nullptr; }
+  } reset;
+  (void)read_scenario(parse_scenario_text(text, file), file);
+  return values;
 }
 
 const std::vector<std::string>& reserved_section_names() {

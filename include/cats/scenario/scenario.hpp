@@ -91,6 +91,12 @@ struct Scenario {
                                                const std::vector<std::string>& overrides = {},
                                                const std::vector<std::filesystem::path>& overlays = {});
 
+// The same for a scenario given as TOML text (load_scenario_text's `file`), with overrides and no
+// overlay; a CSV signal is refused before anything reads its file, so that the text names no file
+// that is read (what `cats serve` relies on: docs/serve.md).
+[[nodiscard]] std::string merged_scenario_toml_text(std::string_view text, const std::filesystem::path& file,
+                                                    const std::vector<std::string>& overrides = {});
+
 // A real-valued key of a scenario with the value the scenario gives it (its file, --set, or the
 // default, derived defaults included) and its range.
 struct NumericKeyValue {
@@ -103,6 +109,9 @@ struct NumericKeyValue {
 // `overrides` reads it, in reading order. Throws ScenarioError as load_scenario does.
 [[nodiscard]] std::vector<NumericKeyValue> scenario_numbers(const std::filesystem::path& file,
                                                             const std::vector<std::string>& overrides = {});
+
+// scenario_numbers for a scenario given as TOML text (as load_scenario_text reads it).
+[[nodiscard]] std::vector<NumericKeyValue> scenario_numbers_text(std::string_view text, const std::filesystem::path& file);
 
 // Reads a time series from CSV: a header row naming the columns, then numbers. Throws
 // ScenarioError naming file, line and column.
