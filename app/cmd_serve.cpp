@@ -1,13 +1,12 @@
 // cats serve [--host 127.0.0.1] [--port 8080] [--scenarios DIR] …: runs cats-serve, the server
 // program installed beside cats (app/serve/), with the same arguments (docs/serve.md).
+#include <fmt/format.h>
 #include <unistd.h>
 
 #include <cerrno>
 #include <cstring>
 #include <filesystem>
 #include <iostream>
-
-#include <fmt/format.h>
 
 #include "commands.hpp"
 
@@ -16,7 +15,8 @@ namespace cats::cli {
 void register_serve(CLI::App& app) {
   static std::vector<std::string> args;
   CLI::App* cmd = app.add_subcommand(
-      "serve", "A local web page to edit, run, compare and sweep scenarios (cats-serve; cats serve --help for its options)");
+      "serve",
+      "A local web page to edit, run, compare and sweep scenarios (cats-serve; cats serve --help for its options)");
   cmd->prefix_command();
   cmd->set_help_flag();  // --help goes to cats-serve, which knows the options
   cmd->callback([cmd] {

@@ -1,6 +1,8 @@
 // cats serve's API, spoken over HTTP to the real server: `cats serve` started as a process on a
 // free port of loopback, stopped by its pid with SIGTERM. The numbers it returns are compared with
 // what `cats run` and `cats sweep` write for the same scenario and keys.
+#include <gtest/gtest.h>
+#include <httplib.h>
 #include <signal.h>
 #include <sys/wait.h>
 #include <unistd.h>
@@ -11,14 +13,11 @@
 #include <cstdio>
 #include <fstream>
 #include <mutex>
+#include <nlohmann/json.hpp>
 #include <sstream>
 #include <string>
 #include <thread>
 #include <vector>
-
-#include <gtest/gtest.h>
-#include <httplib.h>
-#include <nlohmann/json.hpp>
 
 #include "support.hpp"
 
@@ -51,7 +50,8 @@ class ServeProcess {
     ::close(out[1]);
     FILE* f = ::fdopen(out[0], "r");
     char line[1024] = {};
-    if (f == nullptr || std::fgets(line, sizeof line, f) == nullptr) throw std::runtime_error("cats serve printed nothing");
+    if (f == nullptr || std::fgets(line, sizeof line, f) == nullptr)
+      throw std::runtime_error("cats serve printed nothing");
     out_ = f;
     first_line_ = line;
     const auto colon = first_line_.find("127.0.0.1:");
@@ -116,8 +116,8 @@ httplib::Result post(httplib::Client& c, const std::string& path, const json& bo
 // `cats run SCENARIO --set …` (run in the scenarios folder, as the server names the file) and its metrics.json.
 json cli_run(const std::string& scenario, const std::vector<std::string>& sets, const std::string& controller = "") {
   const cats::test::TempDir tmp;
-  std::string cmd = "cd " + cats::test::shell_quote(scenarios_dir()) + " && " + cats::test::shell_quote(CATS_CLI) + " run " +
-                    scenario + " --out " + cats::test::shell_quote((tmp / "out").string());
+  std::string cmd = "cd " + cats::test::shell_quote(scenarios_dir()) + " && " + cats::test::shell_quote(CATS_CLI) +
+                    " run " + scenario + " --out " + cats::test::shell_quote((tmp / "out").string());
   if (!controller.empty()) cmd += " --controller " + controller;
   for (const auto& s : sets) cmd += " --set " + cats::test::shell_quote(s);
   const auto o = cats::test::run_shell(cmd);
@@ -128,8 +128,8 @@ json cli_run(const std::string& scenario, const std::vector<std::string>& sets, 
 // The CLI's message for an invalid scenario: its "cats: error: …" line without the prefix.
 std::string cli_error(const std::string& scenario, const std::vector<std::string>& sets) {
   const cats::test::TempDir tmp;
-  std::string cmd = "cd " + cats::test::shell_quote(scenarios_dir()) + " && " + cats::test::shell_quote(CATS_CLI) + " run " +
-                    scenario + " --out " + cats::test::shell_quote((tmp / "out").string());
+  std::string cmd = "cd " + cats::test::shell_quote(scenarios_dir()) + " && " + cats::test::shell_quote(CATS_CLI) +
+                    " run " + scenario + " --out " + cats::test::shell_quote((tmp / "out").string());
   for (const auto& s : sets) cmd += " --set " + cats::test::shell_quote(s);
   const auto o = cats::test::run_shell(cmd);
   EXPECT_EQ(o.status, 2) << o.out;
@@ -169,14 +169,17 @@ std::thread start_long_run(const ServeProcess& s, int reads, std::atomic<int>* l
   return std::thread([&s, reads, lines_seen] {
     auto c = s.client();
     int seen = 0;
-    httplib::Headers h;
-    (void)c.Post(
-        "/api/run", h, json{{"scenario", "paper.toml"}, {"overrides", kLongRun}}.dump(), "application/json",
-        [&](const char* data, std::size_t n) {
-          seen += static_cast<int>(std::count(data, data + n, '\n'));
-          if (lines_seen) *lines_seen = seen;
-          return seen < reads;
-        });
+    httplib::Request req;
+    req.method = "POST";
+    req.path = "/api/run";
+    req.set_header("Content-Type", "application/json");
+    req.body = json{{"scenario", "paper.toml"}, {"overrides", kLongRun}}.dump();
+    req.content_receiver = [&](const char* data, std::size_t n, std::uint64_t, std::uint64_t) {
+      seen += static_cast<int>(std::count(data, data + n, '\n'));
+      if (lines_seen) *lines_seen = seen;
+      return seen < reads;
+    };
+    (void)c.send(req);
   });
 }
 
@@ -219,7 +222,8 @@ TEST(Serve, AnInvalidValueAnswers400WithTheMessageOfTheCli) {
   EXPECT_EQ(r->status, 400);
   EXPECT_EQ(json::parse(r->body)["error"], expected);
   // The form's check gives the same text beside the field, and only there.
-  const auto v = post(c, "/api/scenario", {{"scenario", "paper.toml"}, {"overrides", {"pid.kp_v_per_m=-1", "pid.ki_v_per_m_s=600"}}});
+  const auto v = post(c, "/api/scenario",
+                      {{"scenario", "paper.toml"}, {"overrides", {"pid.kp_v_per_m=-1", "pid.ki_v_per_m_s=600"}}});
   ASSERT_TRUE(v);
   EXPECT_EQ(v->status, 400);
   const json fields = json::parse(v->body)["fields"];
@@ -269,8 +273,9 @@ TEST(Serve, NoFileOutsideTheScenariosFolderIsRead) {
   tmp.write("secret.csv", "t_s,value_n\n0,1\n1,1\n");
   ServeProcess s({"--scenarios", (tmp / "scenarios").string()});
   auto c = s.client();
-  for (const char* path : {"/api/scenarios/..%2Foutside.toml", "/api/scenarios/../outside.toml", "/api/scenarios/link.toml",
-                           "/api/scenarios/%2E%2E%2Foutside.toml", "/api/scenarios/.hidden.toml", "/../outside.toml"}) {
+  for (const char* path :
+       {"/api/scenarios/..%2Foutside.toml", "/api/scenarios/../outside.toml", "/api/scenarios/link.toml",
+        "/api/scenarios/%2E%2E%2Foutside.toml", "/api/scenarios/.hidden.toml", "/../outside.toml"}) {
     const auto r = c.Get(path);
     ASSERT_TRUE(r) << path;
     EXPECT_GE(r->status, 400) << path;
@@ -284,11 +289,14 @@ TEST(Serve, NoFileOutsideTheScenariosFolderIsRead) {
   // A scenario text that names a file (a CSV signal) is refused before the file is opened,
   // also when an override names it; an upload's name is only a name.
   const std::string csv = (tmp / "secret.csv").string();
-  const auto u = post(c, "/api/run", {{"toml", "[load]\ntype = \"csv\"\nfile = \"" + csv + "\"\ntime_column = \"t_s\"\nvalue_column = \"value_n\"\n"}});
+  const auto u = post(c, "/api/run",
+                      {{"toml", "[load]\ntype = \"csv\"\nfile = \"" + csv +
+                                    "\"\ntime_column = \"t_s\"\nvalue_column = \"value_n\"\n"}});
   ASSERT_TRUE(u);
   EXPECT_EQ(u->status, 400);
   EXPECT_NE(u->body.find("type = \\\"csv\\\""), std::string::npos) << u->body;
-  const auto o = post(c, "/api/run", {{"scenario", "paper.toml"}, {"overrides", {"load.type=\"csv\"", "load.file=\"" + csv + "\""}}});
+  const auto o = post(c, "/api/run",
+                      {{"scenario", "paper.toml"}, {"overrides", {"load.type=\"csv\"", "load.file=\"" + csv + "\""}}});
   ASSERT_TRUE(o);
   EXPECT_EQ(o->status, 400) << o->body;
   const auto n = post(c, "/api/scenario", {{"toml", "[scenario]\nduration_s = 1\n"}, {"filename", "../../etc/x.toml"}});
@@ -408,7 +416,8 @@ TEST(Serve, SweepAndMonteCarloGiveTheRowsOfCatsSweep) {
   const auto big = post(c, "/api/sweep", {{"scenario", "paper.toml"}, {"samples", {sample}}, {"runs", 100000}});
   ASSERT_TRUE(big);
   EXPECT_EQ(big->status, 400);
-  const auto bad = post(c, "/api/sweep", {{"scenario", "paper.toml"}, {"axes", {{{"key", "pid.nope"}, {"values", {"1"}}}}}});
+  const auto bad =
+      post(c, "/api/sweep", {{"scenario", "paper.toml"}, {"axes", {{{"key", "pid.nope"}, {"values", {"1"}}}}}});
   ASSERT_TRUE(bad);
   EXPECT_EQ(bad->status, 400);
   EXPECT_EQ(s.stop(), 0);
@@ -453,11 +462,14 @@ TEST(Serve, FiftyConcurrentRunsAreAnsweredOrRefused) {
   EXPECT_GE(ok, 6);  // at least the workers and the queue were served
   std::sort(served.begin(), served.end());
   std::sort(latency_s.begin(), latency_s.end());
-  auto pct = [](const std::vector<double>& v, double p) { return v.empty() ? NAN : v[static_cast<std::size_t>(p * double(v.size() - 1))]; };
+  auto pct = [](const std::vector<double>& v, double p) {
+    return v.empty() ? NAN : v[static_cast<std::size_t>(p * double(v.size() - 1))];
+  };
   const long peak_kb = s.peak_rss_kb();
-  std::printf("load: %d requests, %d answered, %d refused (503); latency of answered runs p50 %.3f s, p90 %.3f s, max %.3f s; "
-              "of all p50 %.3f s; server peak RSS %ld kB\n",
-              kClients, ok, refused, pct(served, 0.5), pct(served, 0.9), pct(served, 1.0), pct(latency_s, 0.5), peak_kb);
+  std::printf(
+      "load: %d requests, %d answered, %d refused (503); latency of answered runs p50 %.3f s, p90 %.3f s, max %.3f s; "
+      "of all p50 %.3f s; server peak RSS %ld kB\n",
+      kClients, ok, refused, pct(served, 0.5), pct(served, 0.9), pct(served, 1.0), pct(latency_s, 0.5), peak_kb);
   // 6 jobs at most hold a result (~2 MB of JSON each): far below 400 MB whatever the load.
   EXPECT_GT(peak_kb, 0);
   EXPECT_LT(peak_kb, 400 * 1024);

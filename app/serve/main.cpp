@@ -6,15 +6,17 @@
 
 int main(int argc, char** argv) {
   cats::serve::ServeConfig c;
-  CLI::App app{"cats serve: the page and JSON API of cats on a local HTTP server (docs/serve.md). Binds 127.0.0.1 "
-               "unless --allow-remote; stops on SIGINT or SIGTERM."};
+  CLI::App app{
+      "cats serve: the page and JSON API of cats on a local HTTP server (docs/serve.md). Binds 127.0.0.1 "
+      "unless --allow-remote; stops on SIGINT or SIGTERM."};
   app.name("cats serve");
   std::string scenarios = c.scenarios_dir.string();
   app.add_option("--host", c.host, "Address to bind (default 127.0.0.1; anything but loopback needs --allow-remote)");
   app.add_option("--port", c.port, "TCP port (default 8080; 0: any free port, printed)")->check(CLI::Range(0, 65535));
   app.add_flag("--allow-remote", c.allow_remote,
                "Allow --host to be a non-loopback address (prints a warning: there is no authentication)");
-  app.add_option("--scenarios", scenarios, "Folder of the scenarios the page offers, the only files it reads (default scenarios)");
+  app.add_option("--scenarios", scenarios,
+                 "Folder of the scenarios the page offers, the only files it reads (default scenarios)");
   app.add_option("--workers", c.workers, "Runs at once (default 2)")->check(CLI::Range(1, 64));
   app.add_option("--queue", c.queue_limit, "Runs waiting for a worker; one more is answered 503 (default 4)")
       ->check(CLI::Range(0, 1024));

@@ -1,25 +1,25 @@
 #include "serve/server.hpp"
 
+#include <fmt/format.h>
+#include <httplib.h>
+#include <pthread.h>
+
 #include <algorithm>
 #include <atomic>
-#include <cstring>
 #include <cerrno>
 #include <chrono>
 #include <cmath>
 #include <csignal>
+#include <cstring>
 #include <fstream>
 #include <iostream>
 #include <map>
 #include <memory>
+#include <nlohmann/json.hpp>
 #include <optional>
-#include <pthread.h>
 #include <set>
 #include <stdexcept>
 #include <thread>
-
-#include <fmt/format.h>
-#include <httplib.h>
-#include <nlohmann/json.hpp>
 
 #include "cats/io/results.hpp"
 #include "cats/montecarlo.hpp"
@@ -51,7 +51,7 @@ class Stopped : public std::runtime_error {
 };
 
 constexpr std::uintmax_t kMaxScenarioFileBytes = std::uintmax_t{1} << 20;  // as the loader's limit
-constexpr auto kTick = std::chrono::milliseconds(200);  // status lines to a waiting client
+constexpr auto kTick = std::chrono::milliseconds(200);                     // status lines to a waiting client
 constexpr auto kProgressEvery = std::chrono::milliseconds(100);
 
 void send_json(httplib::Response& res, int status, const json& body) {
@@ -137,7 +137,8 @@ json Server::make_schema() const {
     const std::size_t paren = k.section.find(" (");
     const std::string section = k.section.substr(0, paren);
     json key = {{"section", section},
-                {"when", paren == std::string::npos ? std::string() : k.section.substr(paren + 2, k.section.size() - paren - 3)},
+                {"when", paren == std::string::npos ? std::string()
+                                                    : k.section.substr(paren + 2, k.section.size() - paren - 3)},
                 {"key", k.key},
                 {"path", section + "." + k.key},
                 {"unit", k.unit.empty() ? cli::unit_of(k.key) : k.unit},
@@ -215,7 +216,8 @@ std::vector<std::string> Server::overrides_of(const json& body) {
   std::vector<std::string> out;
   if (!body.contains("overrides")) return out;
   const json& o = body["overrides"];
-  if (!o.is_array() || o.size() > 10000) throw BadRequest("\"overrides\": expected an array of \"section.key=value\" strings");
+  if (!o.is_array() || o.size() > 10000)
+    throw BadRequest("\"overrides\": expected an array of \"section.key=value\" strings");
   for (const json& item : o) {
     if (!item.is_string()) throw BadRequest("\"overrides\": expected an array of \"section.key=value\" strings");
     out.push_back(item.get<std::string>());
@@ -228,9 +230,10 @@ std::vector<std::string> Server::overrides_of(const json& body) {
 void Server::check_work(const Scenario& sc) const {
   const double rows = sc.sim.duration_s / sc.sim.output_period_s;
   if (!(rows <= config_.max_output_rows)) {
-    throw BadRequest(fmt::format("{}: scenario.duration_s / scenario.output_period_s = {:.6g} output rows, more than the "
-                                 "{:.6g} this server runs (cats serve --max-output-rows)",
-                                 sc.file.string(), rows, config_.max_output_rows));
+    throw BadRequest(
+        fmt::format("{}: scenario.duration_s / scenario.output_period_s = {:.6g} output rows, more than the "
+                    "{:.6g} this server runs (cats serve --max-output-rows)",
+                    sc.file.string(), rows, config_.max_output_rows));
   }
 }
 
@@ -389,12 +392,15 @@ class PlotRows final : public RowSink {
 
 // The progress callback of a run: status lines at most every kProgressEvery, and the stop checks
 // (the job cancelled, the wall-clock budget spent) at every output instant.
-ProgressFn progress_of(Job& job, Clock::time_point deadline, double timeout_s, std::function<std::string(double)> line) {
+ProgressFn progress_of(Job& job, Clock::time_point deadline, double timeout_s,
+                       std::function<std::string(double)> line) {
   auto last = std::make_shared<Clock::time_point>(Clock::now());
   return [&job, deadline, timeout_s, last, line = std::move(line)](double fraction) {
     if (job.cancel) throw Stopped("cancelled: the client closed the connection");
     const Clock::time_point now = Clock::now();
-    if (now > deadline) throw Stopped(fmt::format("stopped: the run took more than its {:g} s budget (cats serve --run-timeout-s)", timeout_s));
+    if (now > deadline)
+      throw Stopped(
+          fmt::format("stopped: the run took more than its {:g} s budget (cats serve --run-timeout-s)", timeout_s));
     if (now - *last >= kProgressEvery) {
       *last = now;
       job.status(line(fraction));
@@ -419,11 +425,10 @@ void Server::run(const httplib::Request& req, httplib::Response& res) {
     const auto deadline = start + std::chrono::duration_cast<Clock::duration>(std::chrono::duration<double>(timeout_s));
     job.status(R"({"type":"progress","fraction":0})");
     PlotRows rows(max_rows);
-    const RunOutput out = run_scenario(
-        *sc, controller,
-        RunOptions{false, &rows, progress_of(job, deadline, timeout_s, [](double f) {
-                     return fmt::format(R"({{"type":"progress","fraction":{:.4f}}})", f);
-                   })});
+    const RunOutput out =
+        run_scenario(*sc, controller, RunOptions{false, &rows, progress_of(job, deadline, timeout_s, [](double f) {
+                                                   return fmt::format(R"({{"type":"progress","fraction":{:.4f}}})", f);
+                                                 })});
     std::string line = R"({"type":"result","controller":)" + json(controller).dump();
     line += R"(,"metrics":)" + json::parse(metrics_json(*sc, out)).dump() + ",";
     rows.append_json(line);
@@ -445,7 +450,8 @@ std::vector<std::string> string_list(const json& body, const char* key, std::siz
   std::vector<std::string> out;
   if (!body.contains(key)) return out;
   const json& a = body[key];
-  if (!a.is_array() || a.size() > max) throw BadRequest(fmt::format("\"{}\": expected an array of at most {} strings", key, max));
+  if (!a.is_array() || a.size() > max)
+    throw BadRequest(fmt::format("\"{}\": expected an array of at most {} strings", key, max));
   for (const json& item : a) {
     if (!item.is_string()) throw BadRequest(fmt::format("\"{}\": expected an array of strings", key));
     out.push_back(item.get<std::string>());
@@ -468,9 +474,11 @@ void Server::sweep(const httplib::Request& req, httplib::Response& res) {
 
   std::vector<SweepAxis> axes;
   if (body.contains("axes")) {
-    if (!body["axes"].is_array() || body["axes"].size() > 8) throw BadRequest("\"axes\": expected at most 8 {key, values}");
+    if (!body["axes"].is_array() || body["axes"].size() > 8)
+      throw BadRequest("\"axes\": expected at most 8 {key, values}");
     for (const json& a : body["axes"]) {
-      if (!a.is_object() || !a.contains("key") || !a["key"].is_string()) throw BadRequest("\"axes\": expected {key, values}");
+      if (!a.is_object() || !a.contains("key") || !a["key"].is_string())
+        throw BadRequest("\"axes\": expected {key, values}");
       SweepAxis axis{a["key"].get<std::string>(), string_list(a, "values", 1000)};
       if (axis.values.empty()) throw BadRequest(fmt::format("axis {}: expected at least one value", axis.key));
       for (const std::string& v : axis.values) (void)load_source(*src, {axis.key + "=" + v});  // the loader's message
@@ -483,7 +491,8 @@ void Server::sweep(const httplib::Request& req, httplib::Response& res) {
   if (mc.active()) {
     const long long runs = body.value("runs", 0LL);
     if (runs < 1 || static_cast<unsigned long long>(runs) > config_.max_sweep_runs) {
-      throw BadRequest(fmt::format("\"runs\": expected 1 to {} Monte Carlo draws, got {}", config_.max_sweep_runs, runs));
+      throw BadRequest(
+          fmt::format("\"runs\": expected 1 to {} Monte Carlo draws, got {}", config_.max_sweep_runs, runs));
     }
     mc.runs = static_cast<std::uint64_t>(runs);
     mc.seed = body.value("seed", std::uint64_t{1});
@@ -528,7 +537,9 @@ void Server::sweep(const httplib::Request& req, httplib::Response& res) {
   stream(res, std::make_shared<Job>(), [src, overrides, axes, mc, draws, plans, timeout_s, max_rows](Job& job) {
     const Clock::time_point start = Clock::now();
     const auto deadline = start + std::chrono::duration_cast<Clock::duration>(std::chrono::duration<double>(timeout_s));
-    const ScenarioLoader loader = [&src](const std::vector<std::string>& ov) { return load_scenario_text(src->text, src->file, ov); };
+    const ScenarioLoader loader = [&src](const std::vector<std::string>& ov) {
+      return load_scenario_text(src->text, src->file, ov);
+    };
     std::vector<std::string> metric_names;
     std::string rows_json;
     const std::size_t total = plans->size();
@@ -551,16 +562,18 @@ void Server::sweep(const httplib::Request& req, httplib::Response& res) {
       json row = {{"values", p.values}, {"draw", p.draw}, {"drawn", drawn}, {"controller", p.controller}};
       try {
         const Scenario sc = load_perturbed_scenario(loader, ov, perturbations);
-        if (!(sc.sim.duration_s / sc.sim.output_period_s <= max_rows)) throw ScenarioError("too many output rows for this server");
+        if (!(sc.sim.duration_s / sc.sim.output_period_s <= max_rows))
+          throw ScenarioError("too many output rows for this server");
         const RunOutput out = run_scenario(
-            sc, p.controller,
-            RunOptions{false, nullptr, progress_of(job, deadline, timeout_s, [i, total](double f) {
-                         return fmt::format(R"({{"type":"progress","fraction":{:.4f},"done":{},"total":{}}})",
-                                            (static_cast<double>(i) + f) / static_cast<double>(total), i, total);
-                       })});
+            sc, p.controller, RunOptions{false, nullptr, progress_of(job, deadline, timeout_s, [i, total](double f) {
+                                           return fmt::format(
+                                               R"({{"type":"progress","fraction":{:.4f},"done":{},"total":{}}})",
+                                               (static_cast<double>(i) + f) / static_cast<double>(total), i, total);
+                                         })});
         json metrics = json::object();
         for (const auto& [name, value] : out.metrics) {
-          if (std::find(metric_names.begin(), metric_names.end(), name) == metric_names.end()) metric_names.push_back(name);
+          if (std::find(metric_names.begin(), metric_names.end(), name) == metric_names.end())
+            metric_names.push_back(name);
           metrics[name] = std::isfinite(value) ? json(value) : json(nullptr);
         }
         row["complete"] = out.result.complete;
@@ -588,7 +601,8 @@ void Server::sweep(const httplib::Request& req, httplib::Response& res) {
     for (const SampledKey& k : mc.keys) sampled.push_back(k.key + "=" + k.dist.text());
     std::string line = R"({"type":"result","axes":)" + keys.dump() + R"(,"samples":)" + sampled.dump() +
                        R"(,"metrics":)" + json(metric_names).dump() + R"(,"rows":[)" + rows_json + "]";
-    fmt::format_to(std::back_inserter(line), R"(,"server_time_s":{}}})", std::chrono::duration<double>(Clock::now() - start).count());
+    fmt::format_to(std::back_inserter(line), R"(,"server_time_s":{}}})",
+                   std::chrono::duration<double>(Clock::now() - start).count());
     job.finish(std::move(line));
   });
 }
@@ -610,8 +624,9 @@ void Server::routes(httplib::Server& http) {
   const bool loopback_only = !config_.allow_remote;
   http.set_pre_routing_handler([loopback_only](const httplib::Request& req, httplib::Response& res) {
     res.set_header("X-Content-Type-Options", "nosniff");
-    res.set_header("Content-Security-Policy",
-                   "default-src 'self'; script-src 'self'; style-src 'self' 'unsafe-inline'; img-src 'self' data: blob:");
+    res.set_header(
+        "Content-Security-Policy",
+        "default-src 'self'; script-src 'self'; style-src 'self' 'unsafe-inline'; img-src 'self' data: blob:");
     if (!host_header_allowed(req.get_header_value("Host"), loopback_only)) {
       send_error(res, 403, "this server answers requests for localhost only");
       return httplib::Server::HandlerResponse::Handled;
@@ -623,9 +638,8 @@ void Server::routes(httplib::Server& http) {
       res.set_content(a.text.data(), a.text.size(), std::string(a.content_type).c_str());
     });
   }
-  http.Get("/api/schema", [this](const httplib::Request&, httplib::Response& res) {
-    res.set_content(schema_, "application/json");
-  });
+  http.Get("/api/schema",
+           [this](const httplib::Request&, httplib::Response& res) { res.set_content(schema_, "application/json"); });
   http.Get("/api/scenarios", [this](const httplib::Request&, httplib::Response& res) {
     json list = json::array();
     for (const std::string& name : scenario_files()) {
@@ -652,8 +666,12 @@ void Server::routes(httplib::Server& http) {
     const RunPool::Load load = pool_.load();
     const Counters& c = *counters_;
     send_json(res, 200,
-              {{"running", load.running}, {"queued", load.queued}, {"accepted", c.accepted.load()},
-               {"refused", c.refused.load()}, {"completed", c.completed.load()}, {"failed", c.failed.load()},
+              {{"running", load.running},
+               {"queued", load.queued},
+               {"accepted", c.accepted.load()},
+               {"refused", c.refused.load()},
+               {"completed", c.completed.load()},
+               {"failed", c.failed.load()},
                {"stopped", c.stopped.load()}});
   });
   http.Post("/api/scenario", [this](const httplib::Request& req, httplib::Response& res) { scenario_state(req, res); });
@@ -694,9 +712,10 @@ std::string scenario_file_name_problem(const std::string& name) {
 
 int run_server(const ServeConfig& config) {
   if (!is_loopback(config.host) && !config.allow_remote) {
-    std::cerr << fmt::format("cats serve: error: --host {} is not loopback: binding it lets other machines run "
-                             "simulations here; add --allow-remote to do it anyway\n",
-                             config.host);
+    std::cerr << fmt::format(
+        "cats serve: error: --host {} is not loopback: binding it lets other machines run "
+        "simulations here; add --allow-remote to do it anyway\n",
+        config.host);
     return 2;
   }
   if (config.workers < 1 || config.workers > 64 || config.queue_limit > 1024) {
@@ -708,9 +727,10 @@ int run_server(const ServeConfig& config) {
     return 2;
   }
   if (config.allow_remote && !is_loopback(config.host)) {
-    std::cerr << fmt::format("cats serve: warning: listening on {}, not loopback: any machine that reaches it can run "
-                             "simulations and read the scenarios folder; there is no authentication\n",
-                             config.host);
+    std::cerr << fmt::format(
+        "cats serve: warning: listening on {}, not loopback: any machine that reaches it can run "
+        "simulations and read the scenarios folder; there is no authentication\n",
+        config.host);
   }
   // SIGINT and SIGTERM are taken by one thread (sigwait), which stops the server; SIGPIPE from a
   // client gone is ignored (the failed write cancels its run).

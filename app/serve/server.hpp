@@ -11,15 +11,15 @@ namespace cats::serve {
 
 struct ServeConfig {
   std::string host = "127.0.0.1";
-  int port = 8080;                 // 0: any free port (the one bound is printed)
-  bool allow_remote = false;       // --allow-remote: needed to bind anything but loopback
+  int port = 8080;            // 0: any free port (the one bound is printed)
+  bool allow_remote = false;  // --allow-remote: needed to bind anything but loopback
   std::filesystem::path scenarios_dir = "scenarios";
-  unsigned workers = 2;            // runs at once
-  unsigned queue_limit = 4;        // runs waiting; one more is refused with 503
-  double run_timeout_s = 60.0;     // wall-clock budget of one run or one sweep
+  unsigned workers = 2;                               // runs at once
+  unsigned queue_limit = 4;                           // runs waiting; one more is refused with 503
+  double run_timeout_s = 60.0;                        // wall-clock budget of one run or one sweep
   std::size_t max_body_bytes = std::size_t{2} << 20;  // larger request bodies: 413
-  double max_output_rows = 1e6;    // a run asking for more output rows is refused (400)
-  std::size_t max_plot_rows = 20000;  // rows sent to the page (every k-th row above it)
+  double max_output_rows = 1e6;                       // a run asking for more output rows is refused (400)
+  std::size_t max_plot_rows = 20000;                  // rows sent to the page (every k-th row above it)
   std::uint64_t max_sweep_runs = 500;
 };
 
