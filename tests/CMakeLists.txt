@@ -63,3 +63,20 @@ add_test(NAME embedded_freestanding_arm
   COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/embedded/freestanding.sh ${PROJECT_SOURCE_DIR}/embedded
           ${CMAKE_C_COMPILER} ${CMAKE_CXX_COMPILER} arm)
 set_tests_properties(embedded_freestanding_arm PROPERTIES SKIP_RETURN_CODE 77)
+
+# The page of cats serve in Debian's chromium, driven by playwright-core from web/node_modules
+# (tests/browser/serve_page.mjs; skipped, exit 77, without chromium, node or playwright-core).
+# Not in the sanitize build: it adds a browser's start (~5 s) and checks the page, which the
+# release build's server serves the same; the server's own code is covered there by test_serve.
+find_program(CATS_NODE node)
+if(TARGET cats_serve AND NOT CATS_SANITIZE)
+  if(CATS_NODE)
+    add_test(NAME serve_browser
+      COMMAND ${CATS_NODE} ${CMAKE_CURRENT_SOURCE_DIR}/browser/serve_page.mjs $<TARGET_FILE:cats_cli>
+              ${PROJECT_SOURCE_DIR} ${PROJECT_BINARY_DIR}/serve.png)
+  else()
+    add_test(NAME serve_browser COMMAND ${CMAKE_COMMAND} -E echo "SKIP: node is missing")
+    set_tests_properties(serve_browser PROPERTIES DISABLED TRUE)
+  endif()
+  set_tests_properties(serve_browser PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 300 LABELS browser)
+endif()

@@ -408,7 +408,9 @@ function renderRuns() {
       if (key) { td.dataset.metric = key; td.dataset.value = String(m[key]); }
       return td;
     };
-    const spec = el("td", { class: m.spec.pass ? "pass" : "fail", text: m.spec.pass ? "pass" : `FAIL (${m.spec.violations.map((v) => v.key).join(", ")})` });
+    const violated = m.spec.violations.map((v) => `${v.key}: ${fmt(v.value)} (limit ${fmt(v.limit)})`).join("\n");
+    const spec = el("td", { class: m.spec.pass ? "pass" : "fail", text: m.spec.pass ? "pass" : `FAIL (${m.spec.violations.length})`,
+                            title: m.spec.pass ? "passes the scenario's [spec]" : violated });
     const tr = el("tr", { "data-run": String(i) }, el("td", {}, show, el("span", { class: "swatch", style: `background:${r.colour}` })),
                   el("td", { text: r.label }), cell(eng(m.max_abs_error_m), "max_abs_error_m"),
                   cell(eng(m.max_abs_error_after_0p3s_m), "max_abs_error_after_0p3s_m"), cell(eng(m.rms_error_m), "rms_error_m"),

@@ -638,6 +638,7 @@ void Server::routes(httplib::Server& http) {
       res.set_content(a.text.data(), a.text.size(), std::string(a.content_type).c_str());
     });
   }
+  http.Get("/favicon.ico", [](const httplib::Request&, httplib::Response& res) { res.status = 204; });
   http.Get("/api/schema",
            [this](const httplib::Request&, httplib::Response& res) { res.set_content(schema_, "application/json"); });
   http.Get("/api/scenarios", [this](const httplib::Request&, httplib::Response& res) {
