@@ -17,6 +17,8 @@ namespace {
 
 using ::testing::AllOf;
 using ::testing::HasSubstr;
+using ::testing::Not;
+using ::testing::ThrowsMessage;
 
 // The message of the ScenarioError that loading file throws (fails the test if none).
 std::string rejection(const std::filesystem::path& file, const std::vector<std::string>& overrides = {}) {
@@ -301,6 +303,30 @@ TEST(ScenarioRegistry, UnknownControllerListsTheKnownOnes) {
   } catch (const ScenarioError& e) {
     EXPECT_THAT(e.what(), AllOf(HasSubstr("'lqr'"), HasSubstr("pid"), HasSubstr("dobapc")));
   }
+}
+
+
+// cats serve's scenarios are texts: merged with overrides they read back to the same scenario,
+// their numbers are the file's, and a CSV signal is refused before its file is opened (the
+// message is the refusal, not "cannot be opened", for a file that does not exist).
+TEST(ScenarioText, MergedTextReadsBackAndRefusesACsvSignalBeforeOpeningIt) {
+  const std::string text = test::read_text(test::paper_scenario());
+  const std::string merged = merged_scenario_toml_text(text, "paper.toml", {"pid.kp_v_per_m=3000"});
+  const Scenario a = load_scenario_text(merged, "paper.toml");
+  EXPECT_EQ(a.params<PidParams>("pid").kp_v_per_m, 3000.0);
+  EXPECT_EQ(a.sim.duration_s, load_scenario(test::paper_scenario()).sim.duration_s);
+  const auto from_text = scenario_numbers_text(text, "paper.toml");
+  const auto from_file = scenario_numbers(test::paper_scenario());
+  ASSERT_EQ(from_text.size(), from_file.size());
+  for (std::size_t i = 0; i < from_text.size(); ++i) {
+    EXPECT_EQ(from_text[i].section + "." + from_text[i].key, from_file[i].section + "." + from_file[i].key);
+    EXPECT_EQ(from_text[i].value, from_file[i].value) << from_text[i].key;
+  }
+  const std::string csv = "[load]\ntype = \"csv\"\nfile = \"/nonexistent/secret.csv\"\n";
+  EXPECT_THAT([&] { (void)merged_scenario_toml_text(csv, "up.toml"); },
+              ThrowsMessage<ScenarioError>(AllOf(HasSubstr("up.toml: [load] type = \"csv\""), Not(HasSubstr("opened")))));
+  EXPECT_THAT([&] { (void)merged_scenario_toml_text(text, "paper.toml", {"reference.type=\"csv\"", "reference.file=\"/x.csv\""}); },
+              ThrowsMessage<ScenarioError>(HasSubstr("[reference] type = \"csv\"")));
 }
 
 }  // namespace
