@@ -388,7 +388,7 @@ function redraw() {
     const div = el("div", { class: "figure" }, el("h3", { text: `${f.title} [${f.unit}]` }));
     box.append(div);
     state.charts.push(new uPlot({ width, height: 165, series, legend: { show: true, live: false },
-                                  scales: { x: { time: false } }, axes: [{}, { size: 60 }], cursor: { drag: { x: true, y: false } } }, data, div));
+                                  scales: { x: { time: false } }, axes: [{}, { size: 60, values: (u, splits) => splits.map((v) => fmt(v, 3)) }], cursor: { drag: { x: true, y: false } } }, data, div));
   }
 }
 
@@ -501,7 +501,14 @@ function drawSweep() {
   if (!tables.length) return;
   const title = s.samples.length ? `ECDF of ${metric}` : `${metric} against ${s.axes[0] || "run"}`;
   box.append(el("h3", { text: title }));
-  new uPlot({ width: Math.min(860, box.clientWidth || 860), height: 220, series, scales: { x: { time: false } }, axes: [{}, { size: 70 }] },
+  // Numbers that span decades (a metric of pid and dobapc) on a log axis; ticks in fmt's form.
+  const xs = tables.flatMap((t) => t[0]).filter((v) => Number.isFinite(v));
+  const lo = Math.min(...xs), hi = Math.max(...xs);
+  const log = lo > 0 && hi / lo > 100;
+  const ticks = (u, splits) => splits.map((v) => fmt(v, 3));
+  new uPlot({ width: Math.min(860, box.clientWidth || 860), height: 220, series,
+              scales: { x: log ? { time: false, distr: 3 } : { time: false } },
+              axes: [{ values: ticks }, { size: 70, values: ticks }] },
             uPlot.join(tables), box);
 }
 
