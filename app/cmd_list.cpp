@@ -1,12 +1,12 @@
 // cats list [--markdown]: every controller, plant, integrator, discretisation, mode and
 // load/reference type, and every key of every section with its unit, default and range, all read
 // from the registry and the section parsers themselves (docs/scenario.md's tables can be made from it).
-#include <fmt/format.h>
-#include <fmt/ranges.h>
-
 #include <algorithm>
 #include <iostream>
 #include <map>
+
+#include <fmt/format.h>
+#include <fmt/ranges.h>
 
 #include "cats/names.hpp"
 #include "cats/registry.hpp"
@@ -26,9 +26,7 @@ void cmd_list(const Options& o) {
   const std::vector<KeyDescription> keys = describe_scenario_keys();
   std::string out;
   const bool md = o.markdown;
-  auto heading = [&](std::string_view title) {
-    out += md ? fmt::format("\n## {}\n\n", title) : fmt::format("\n{}\n", title);
-  };
+  auto heading = [&](std::string_view title) { out += md ? fmt::format("\n## {}\n\n", title) : fmt::format("\n{}\n", title); };
   auto item = [&](std::string_view name, std::string_view text) {
     out += md ? fmt::format("- `{}`: {}\n", name, text) : fmt::format("  {:<16} {}\n", name, text);
   };
@@ -64,8 +62,7 @@ void cmd_list(const Options& o) {
   heading("Keys (every key is optional unless its default says \"required\")");
   for (const std::string& section : order) {
     if (md) {
-      out +=
-          fmt::format("\n### [{}]\n\n| key | unit | default | allowed | meaning |\n|---|---|---|---|---|\n", section);
+      out += fmt::format("\n### [{}]\n\n| key | unit | default | allowed | meaning |\n|---|---|---|---|---|\n", section);
     } else {
       out += fmt::format("\n[{}]\n", section);
     }
@@ -87,9 +84,8 @@ void cmd_list(const Options& o) {
 void register_list(CLI::App& app) {
   static Options o;
   CLI::App* cmd = app.add_subcommand(
-      "list",
-      "List every controller, plant, integrator, mode, discretisation and load/reference type, and every "
-      "scenario key with its unit, default and range.");
+      "list", "List every controller, plant, integrator, mode, discretisation and load/reference type, and every "
+              "scenario key with its unit, default and range.");
   cmd->add_flag("--markdown", o.markdown, "Markdown tables instead of plain text");
   cmd->callback([] { guarded([] { cmd_list(o); }); });
 }

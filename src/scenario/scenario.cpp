@@ -276,14 +276,21 @@ std::string merged_scenario_toml_text(std::string_view text, const std::filesyst
   return toml_text(root);
 }
 
-std::vector<NumericKeyValue> scenario_numbers(const std::filesystem::path& file, const std::vector<std::string>& overrides) {
+namespace {
+// Every real-valued key read_scenario reads from root, with its value.
+std::vector<NumericKeyValue> numbers_of(const toml::table& root, const std::filesystem::path& file) {
   std::vector<NumericKeyValue> values;
   detail::value_sink = &values;
   struct Reset {
     ~Reset() { detail::value_sink = nullptr; }
   } reset;
-  (void)read_scenario(parse_with_overrides(file, overrides), file);
+  (void)read_scenario(root, file);
   return values;
+}
+}  // namespace
+
+std::vector<NumericKeyValue> scenario_numbers(const std::filesystem::path& file, const std::vector<std::string>& overrides) {
+  return numbers_of(parse_with_overrides(file, overrides), file);
 }
 
 Scenario load_scenario_text(std::string_view text, const std::filesystem::path& file,
@@ -295,13 +302,7 @@ Scenario load_scenario_text(std::string_view text, const std::filesystem::path& 
 }
 
 std::vector<NumericKeyValue> scenario_numbers_text(std::string_view text, const std::filesystem::path& file) {
-  std::vector<NumericKeyValue> values;
-  detail::value_sink = &values;
-  struct Reset {
-    ~Reset() { detail::value_sink = nullptr; }
-  } reset;
-  (void)read_scenario(parse_scenario_text(text, file), file);
-  return values;
+  return numbers_of(parse_scenario_text(text, file), file);
 }
 
 const std::vector<std::string>& reserved_section_names() {
