@@ -431,6 +431,7 @@ TEST(Serve, FiftyConcurrentRunsAreAnsweredOrRefused) {
   constexpr int kClients = 50;
   std::vector<int> status(kClients, 0);
   std::vector<double> latency_s(kClients, 0.0), max_e(kClients, 0.0);
+  std::vector<std::string> errors(kClients);
   std::vector<std::thread> clients;
   for (int i = 0; i < kClients; ++i) {
     clients.emplace_back([&, i] {
@@ -438,7 +439,10 @@ TEST(Serve, FiftyConcurrentRunsAreAnsweredOrRefused) {
       const auto t0 = std::chrono::steady_clock::now();
       const auto r = post(c, "/api/run", {{"scenario", "paper.toml"}});
       latency_s[i] = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-      if (!r) return;
+      if (!r) {
+        errors[i] = httplib::to_string(r.error());
+        return;
+      }
       status[i] = r->status;
       if (r->status == 200) {
         const json last = lines_of(r->body).back();
@@ -455,7 +459,7 @@ TEST(Serve, FiftyConcurrentRunsAreAnsweredOrRefused) {
       EXPECT_EQ(max_e[i], cli["max_abs_error_m"].get<double>()) << i;
       served.push_back(latency_s[i]);
     } else {
-      EXPECT_EQ(status[i], 503) << i;
+      EXPECT_EQ(status[i], 503) << i << ": " << errors[i];
       ++refused;
     }
   }

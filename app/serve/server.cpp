@@ -3,6 +3,7 @@
 #include <fmt/format.h>
 #include <httplib.h>
 #include <pthread.h>
+#include <sys/socket.h>
 
 #include <algorithm>
 #include <atomic>
@@ -757,6 +758,15 @@ int run_server(const ServeConfig& config) {
   http.set_read_timeout(10);
   http.set_write_timeout(10);
   server->routes(http);
+  // cpp-httplib 0.11 listens with a backlog of 5 (CPPHTTPLIB_LISTEN_BACKLOG, compiled into Debian's
+  // library): 50 clients connecting at once overflow it and some connections are dropped unanswered.
+  // The listening socket is kept here and listen() is called again with a deeper backlog, which
+  // Linux applies to a socket already listening.
+  int listen_fd = -1;
+  http.set_socket_options([&listen_fd](socket_t sock) {
+    httplib::default_socket_options(sock);
+    listen_fd = sock;
+  });
 
   int port = config.port;
   if (port == 0) {
@@ -767,6 +777,11 @@ int run_server(const ServeConfig& config) {
     }
   } else if (!http.bind_to_port(config.host, port)) {
     std::cerr << fmt::format("cats serve: failure: cannot bind {}:{} ({})\n", config.host, port, std::strerror(errno));
+    return 4;
+  }
+  constexpr int kListenBacklog = 1024;
+  if (listen_fd < 0 || ::listen(listen_fd, kListenBacklog) != 0) {
+    std::cerr << fmt::format("cats serve: failure: cannot deepen the listen backlog ({})\n", std::strerror(errno));
     return 4;
   }
   const std::string shown = config.host.find(':') != std::string::npos ? "[" + config.host + "]" : config.host;
