@@ -353,10 +353,11 @@ TEST(Serve, AFullQueueAnswers503AndARunOverItsBudgetStops) {
   // Each long run is stopped by its 2 s budget (10^9 steps do not fit), and says so.
   first.join();
   second.join();
+  // (A worker counts itself free just after the stream's last line.)
+  EXPECT_TRUE(wait_for(s, [](const json& st) { return st.value("running", 1) == 0 && st.value("queued", 1) == 0; }));
   const json st = status_of(s);
   EXPECT_EQ(st["stopped"], 2) << st.dump();
   EXPECT_EQ(st["refused"], 1) << st.dump();
-  EXPECT_EQ(st["running"], 0);
   EXPECT_EQ(s.stop(), 0);
 }
 
