@@ -8,6 +8,9 @@ foreach(src ${CATS_TEST_SOURCES})
   if(name STREQUAL "test_fmu" AND NOT TARGET cats_fmu)
     continue()  # it exports FMUs with the cats command (CATS_BUILD_APP)
   endif()
+  if(name STREQUAL "test_serve" AND NOT TARGET cats_serve)
+    continue()  # it starts cats serve (CATS_BUILD_APP, uPlot installed)
+  endif()
   add_executable(${name} ${src})
   target_link_libraries(${name} PRIVATE cats::cats GTest::gtest GTest::gtest_main GTest::gmock)
   target_compile_definitions(${name} PRIVATE
@@ -38,6 +41,11 @@ foreach(src ${CATS_TEST_SOURCES})
       target_compile_definitions(${name} PRIVATE CATS_FMU_SELF_CONTAINED=1)
     endif()
   endif()
+  if(name STREQUAL "test_serve")
+    # An HTTP client (cpp-httplib) speaking to the real cats serve, which runs cats-serve.
+    target_link_libraries(${name} PRIVATE PkgConfig::CPPHTTPLIB nlohmann_json::nlohmann_json)
+    add_dependencies(${name} cats_serve)
+  endif()
   if(name STREQUAL "test_stream")
     target_link_libraries(${name} PRIVATE fmt::fmt)  # fmt's runtime "{}" as the reference text
   endif()
@@ -65,4 +73,21 @@ if(TARGET cats_cli AND NOT CATS_SANITIZE)
   add_test(NAME slurm_sweep COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/slurm/test_slurm_sweep.sh
                                     $<TARGET_FILE:cats_cli> ${PROJECT_SOURCE_DIR})
   set_tests_properties(slurm_sweep PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 300)
+endif()
+
+# The page of cats serve in Debian's chromium, driven by playwright-core from web/node_modules
+# (tests/browser/serve_page.mjs; skipped, exit 77, without chromium, node or playwright-core).
+# Not in the sanitize build: it adds a browser's start (~5 s) and checks the page, which the
+# release build's server serves the same; the server's own code is covered there by test_serve.
+find_program(CATS_NODE node)
+if(TARGET cats_serve AND NOT CATS_SANITIZE)
+  if(CATS_NODE)
+    add_test(NAME serve_browser
+      COMMAND ${CATS_NODE} ${CMAKE_CURRENT_SOURCE_DIR}/browser/serve_page.mjs $<TARGET_FILE:cats_cli>
+              ${PROJECT_SOURCE_DIR} ${PROJECT_BINARY_DIR}/serve.png)
+  else()
+    add_test(NAME serve_browser COMMAND ${CMAKE_COMMAND} -E echo "SKIP: node is missing")
+    set_tests_properties(serve_browser PROPERTIES DISABLED TRUE)
+  endif()
+  set_tests_properties(serve_browser PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 300 LABELS browser)
 endif()
