@@ -136,6 +136,9 @@ if(CATS_BUILD_APP)
     pkg_check_modules(MINIZIP REQUIRED IMPORTED_TARGET minizip)
     target_link_libraries(cats_cli PRIVATE PkgConfig::MINIZIP)
   endif()
+  # cats shadow and cats plc-sim speak Modbus TCP with Debian's libmodbus (libmodbus-dev; no static library).
+  pkg_check_modules(MODBUS REQUIRED IMPORTED_TARGET libmodbus)
+  target_link_libraries(cats_cli PRIVATE PkgConfig::MODBUS)
   target_compile_definitions(cats_cli PRIVATE "CATS_INSTALL_LIBDIR=\"${CMAKE_INSTALL_LIBDIR}\"")
   # The FMU binary `cats export fmu` embeds, beside the cats executable.
   add_subdirectory(fmu)

@@ -30,6 +30,9 @@ void register_sweep(CLI::App& app);
 void register_list(CLI::App& app);
 void register_tune(CLI::App& app);
 void register_fit(CLI::App& app);
+void register_observe(CLI::App& app);  // cmd_observe.cpp
+void register_shadow(CLI::App& app);   // cmd_shadow.cpp
+void register_plc_sim(CLI::App& app);  // cmd_plc_sim.cpp
 // `cats export` (cmd_export.cpp) and its targets, each registered under it.
 void register_export(CLI::App& app);
 void register_export_c(CLI::App& export_cmd);    // cmd_export_c.cpp

@@ -19,6 +19,9 @@ int main(int argc, char** argv) {
   cats::cli::register_sweep(app);
   cats::cli::register_tune(app);
   cats::cli::register_fit(app);
+  cats::cli::register_observe(app);
+  cats::cli::register_shadow(app);
+  cats::cli::register_plc_sim(app);
   cats::cli::register_export(app);
   cats::cli::register_list(app);
   try {

@@ -14,7 +14,7 @@ BUILD_DIR="${1:-build}"
 PACKAGES=(build-essential cmake pkg-config
           libeigen3-dev libboost-dev libtomlplusplus-dev libcli11-dev libfmt-dev nlohmann-json3-dev
           libgtest-dev libgmock-dev libbenchmark-dev gnuplot-nox libsundials-dev libnlopt-cxx-dev
-          clang libclang-rt-14-dev libminizip-dev libxml2-dev
+          clang libclang-rt-14-dev libminizip-dev libxml2-dev libmodbus-dev
           python3-numpy python3-scipy linux-perf valgrind time gcc-arm-none-eabi
           pybind11-dev python3-dev python3-pandas python3-pytest python3-matplotlib)
 

@@ -275,7 +275,7 @@ std::string toml_text_problem(std::string_view text, const std::string& file) {
 }
 
 CsvColumns read_csv_columns(const std::filesystem::path& file, const std::vector<std::string>& required,
-                            const std::vector<std::string>& optional) {
+                            const std::vector<std::string>& optional, bool missing_as_nan) {
   const std::string name = file.string();
   std::string text = read_input_file(file, "CSV", kMaxCsvBytes);
   if (text.rfind("\xEF\xBB\xBF", 0) == 0) text.erase(0, 3);  // a UTF-8 byte order mark (spreadsheets write one)
@@ -352,6 +352,10 @@ CsvColumns read_csv_columns(const std::filesystem::path& file, const std::vector
       }
       std::size_t used = 0;
       double x = std::numeric_limits<double>::quiet_NaN();
+      if (missing_as_nan && (cells[c].empty() || cells[c] == "nan" || cells[c] == "NaN" || cells[c] == "NA")) {
+        out.columns[i].push_back(x);
+        continue;
+      }
       try {
         x = std::stod(cells[c], &used);
       } catch (const std::exception&) {

@@ -31,8 +31,9 @@ struct CsvColumns {
 };
 // Every name in required must be in the header; each in optional is read when it is. Every cell
 // read must be a finite number. Throws ScenarioError "<file>:<line>: column '<name>': expected …".
+// missing_as_nan: an empty cell or "nan", "NaN", "NA" is read as NaN instead (a logger's dropout).
 [[nodiscard]] CsvColumns read_csv_columns(const std::filesystem::path& file, const std::vector<std::string>& required,
-                                          const std::vector<std::string>& optional);
+                                          const std::vector<std::string>& optional, bool missing_as_nan = false);
 
 [[nodiscard]] bool valid_utf8(std::string_view text);
 
