@@ -99,9 +99,18 @@ void cmd_shadow(const Options& o) {
   std::size_t messages = 0;
   const std::int64_t t0 = monotonic_ns();
   auto wall = [t0] { return static_cast<double>(monotonic_ns() - t0) * 1e-9; };
+  // Every event goes to events.csv; on stderr, connection events always, the others (missed
+  // samples, implausible values) up to max_messages.
   auto event = [&](std::string_view what, const std::string& detail) {
     events.append(fmt::format("{:.6f},{},\"{}\"\n", wall(), what, detail));
-    if (messages++ < o.max_messages) std::cerr << fmt::format("cats: shadow: {:.3f} s: {}: {}\n", wall(), what, detail);
+    const bool connection = what.starts_with("conn") || what == "reconnected";
+    if (connection || messages++ < o.max_messages) {
+      std::cerr << fmt::format("cats: shadow: {:.3f} s: {}: {}\n", wall(), what, detail);
+    }
+    if (!connection && messages == o.max_messages + 1) {
+      std::cerr << "cats: shadow: further missed-sample and implausible events only in events.csv\n";
+      ++messages;
+    }
   };
   const auto period_ns = static_cast<std::int64_t>(std::llround(ts * 1e9));
   const auto periods = static_cast<std::uint64_t>(std::llround(o.duration_s / ts));
@@ -202,7 +211,8 @@ void cmd_shadow(const Options& o) {
     const std::int64_t done = monotonic_ns();
     if (done > t0 + static_cast<std::int64_t>(k) * period_ns) {
       ++n.overruns;  // this period's work ran into the next one: skip to the next deadline ahead
-      const auto next = static_cast<std::uint64_t>((done - t0) / period_ns) + 1;
+      auto next = static_cast<std::uint64_t>((done - t0) / period_ns) + 1;
+      if (periods > 0) next = std::min(next, periods);
       n.periods_skipped += next - k;
       k = next;
     }

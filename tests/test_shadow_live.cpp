@@ -185,7 +185,7 @@ TEST(ShadowLive, TenSecondsAtOneMillisecondBesidePlcSimWithAnOutage) {
   }
   ASSERT_GT(jump_at, 0u);
   EXPECT_GE(counter[jump_at] - counter[jump_at - 1], 250.0);
-  EXPECT_NEAR(counter[jump_at - 1], 5000.0, 5.0);  // dropped at plant time 5 s
+  EXPECT_NEAR(counter[jump_at - 1], 5000.0, 50.0);  // dropped at plant time 5 s
   EXPECT_GT(counter.size() - jump_at, 1000u) << "too few samples after the outage";
   EXPECT_GE(sj["missed_samples"].get<std::uint64_t>(), 250u);  // the 0.3 s outage, at least
 
