@@ -1,5 +1,6 @@
 // cats observe (docs/observe.md): a log replayed through a controller in shadow, and the paper's
 // observer as a virtual torque sensor.
+#include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
 #include <charconv>
@@ -8,6 +9,7 @@
 
 #include <nlohmann/json.hpp>
 
+#include "cats/io/register_map.hpp"
 #include "cats/io/results.hpp"
 #include "cats/observe.hpp"
 #include "cats/run.hpp"
@@ -261,6 +263,66 @@ TEST(ObserveCli, WritesTheReplayAndRefusesABadLogWithExit2) {
   EXPECT_EQ(refused.status, 2) << refused.out;
   EXPECT_NE(refused.out.find("bad.csv:8:"), std::string::npos) << refused.out;
   EXPECT_FALSE(std::filesystem::exists(dir / "bad"));
+}
+
+std::filesystem::path shipped_map() { return std::filesystem::path(CATS_SOURCE_DIR) / "scenarios" / "shadow" / "plc-map.toml"; }
+
+TEST(RegisterMap, ShippedMapReadsAndValuesRoundTripToTheirResolution) {
+  const RegisterMap map = load_register_map(shipped_map());
+  EXPECT_EQ(map.sensor_table, RegisterTable::input);
+  EXPECT_EQ(map.shadow.start, 100);
+  ASSERT_NE(map.sensors.find("p1_pa"), nullptr);
+  std::vector<std::uint16_t> regs(static_cast<std::size_t>(map.sensors.count), 0);
+  for (double v : {-0.123456789, 0.0, 0.4999999, -1e-7}) {
+    encode_field(map.sensors, *map.sensors.find("x_m"), v, regs);
+    EXPECT_NEAR(decode_field(map.sensors, *map.sensors.find("x_m"), regs), v, 0.5e-7);
+  }
+  // High word first, two's complement: -1 raw is 0xFFFF 0xFFFF; 65536 raw is 0x0001 0x0000.
+  const RegisterField& counter = *map.sensors.find("counter");
+  encode_field(map.sensors, counter, -1.0, regs);
+  EXPECT_EQ(regs[0], 0xFFFF);
+  EXPECT_EQ(regs[1], 0xFFFF);
+  encode_field(map.sensors, counter, 65536.0, regs);
+  EXPECT_EQ(regs[0], 1);
+  EXPECT_EQ(regs[1], 0);
+  EXPECT_EQ(decode_raw(map.sensors, counter, regs), 65536);
+  encode_field(map.sensors, counter, 1e300, regs);  // saturates
+  EXPECT_EQ(decode_raw(map.sensors, counter, regs), 2147483647);
+}
+
+TEST(RegisterMap, BadMapsAreRefusedWithFileAndLine) {
+  TempDir dir;
+  const std::string good = test::read_text(shipped_map());
+  auto error_of_map = [&](const std::string& text) {
+    try {
+      (void)load_register_map(dir.write("m.toml", text));
+    } catch (const ScenarioError& e) {
+      return std::string(e.what());
+    }
+    return std::string();
+  };
+  auto replaced = [&](const std::string& from, const std::string& to) {
+    std::string t = good;
+    const auto at = t.find(from);
+    EXPECT_NE(at, std::string::npos) << from;
+    return t.replace(at, from.size(), to);
+  };
+  EXPECT_EQ(error_of_map(good), "");
+  EXPECT_THAT(error_of_map(replaced("heartbeat = { address = 108 }", "heartbeat = { address = 110 }")),
+              ::testing::HasSubstr("shadow.fields.heartbeat.address: expected an integer in [100, 108]"));
+  EXPECT_THAT(error_of_map(replaced("heartbeat = { address = 108 }", "heartbeat = { address = 107 }")),
+              ::testing::HasSubstr("register 107 is also the field at"));
+  EXPECT_THAT(error_of_map(replaced("u_v = { address = 10", "u_volts = { address = 10")),
+              ::testing::HasSubstr("sensors.fields.u_volts: unknown field"));
+  EXPECT_THAT(error_of_map(replaced("count = 10", "count = 200")),
+              ::testing::HasSubstr("shadow.count: expected an integer in [2, 123]"));
+  const std::string e = error_of_map(replaced("scale = 1e-6 }\nt_hat", "scale = 0 }\nt_hat"));
+  EXPECT_THAT(e, ::testing::HasSubstr("m.toml:"));
+  EXPECT_THAT(e, ::testing::HasSubstr("u_shadow_v.scale: expected a non-zero number"));
+  // A shadow block over holding-register sensors.
+  std::string overlap = replaced("table = \"input\"", "table = \"holding\"");
+  overlap.replace(overlap.find("count = 14"), 10, "count = 110");
+  EXPECT_THAT(error_of_map(overlap), ::testing::HasSubstr("shadow: the block [100, 110) overlaps the sensors' holding registers [0, 110)"));
 }
 
 }  // namespace
