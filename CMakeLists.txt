@@ -136,9 +136,11 @@ if(CATS_BUILD_APP)
     pkg_check_modules(MINIZIP REQUIRED IMPORTED_TARGET minizip)
     target_link_libraries(cats_cli PRIVATE PkgConfig::MINIZIP)
   endif()
-  # cats shadow and cats plc-sim speak Modbus TCP with Debian's libmodbus (libmodbus-dev; no static library).
-  pkg_check_modules(MODBUS REQUIRED IMPORTED_TARGET libmodbus)
-  target_link_libraries(cats_cli PRIVATE PkgConfig::MODBUS)
+  # cats shadow and cats plc-sim speak Modbus TCP with Debian's libmodbus (libmodbus-dev), opened with
+  # dlopen when one of them runs (app/modbus.cpp): its header here, no link.
+  pkg_check_modules(MODBUS REQUIRED libmodbus)
+  target_include_directories(cats_cli SYSTEM PRIVATE ${MODBUS_INCLUDE_DIRS})
+  target_link_libraries(cats_cli PRIVATE ${CMAKE_DL_LIBS})
   target_compile_definitions(cats_cli PRIVATE "CATS_INSTALL_LIBDIR=\"${CMAKE_INSTALL_LIBDIR}\"")
   # The FMU binary `cats export fmu` embeds, beside the cats executable.
   add_subdirectory(fmu)

@@ -1,6 +1,7 @@
 #include "modbus.hpp"
 
 #include <arpa/inet.h>
+#include <dlfcn.h>
 #include <sys/select.h>
 #include <unistd.h>
 
@@ -18,6 +19,43 @@
 #include "cats/scenario/scenario.hpp"
 
 namespace cats::cli {
+
+namespace {
+
+// libmodbus is opened when a Modbus command first needs it, not linked: every other cats command
+// then starts without mapping it (about 0.5-1 ms a process on this machine, measured with
+// `cats --version`; issue 10 keeps start-up short).
+struct ModbusLibrary {
+#define CATS_MODBUS_FUNCTIONS(X)                                                                              \
+  X(modbus_new_tcp) X(modbus_set_slave) X(modbus_set_response_timeout) X(modbus_set_error_recovery)          \
+  X(modbus_free) X(modbus_connect) X(modbus_close) X(modbus_strerror) X(modbus_read_input_registers)          \
+  X(modbus_read_registers) X(modbus_write_registers) X(modbus_mapping_new) X(modbus_mapping_free)             \
+  X(modbus_tcp_listen) X(modbus_get_header_length) X(modbus_tcp_accept) X(modbus_set_socket) X(modbus_receive) \
+  X(modbus_reply)
+#define CATS_MODBUS_POINTER(f) decltype(&::f) f = nullptr;
+  CATS_MODBUS_FUNCTIONS(CATS_MODBUS_POINTER)
+#undef CATS_MODBUS_POINTER
+};
+
+const ModbusLibrary& mb() {
+  static const ModbusLibrary lib = [] {
+    void* h = dlopen("libmodbus.so.5", RTLD_NOW | RTLD_LOCAL);
+    if (h == nullptr) {
+      const char* why = dlerror();
+      throw std::runtime_error(fmt::format("cannot load libmodbus (Debian: libmodbus5): {}", why != nullptr ? why : "?"));
+    }
+    ModbusLibrary l;
+#define CATS_MODBUS_RESOLVE(f)                                                                   \
+  l.f = reinterpret_cast<decltype(l.f)>(dlsym(h, #f));                                          \
+  if (l.f == nullptr) throw std::runtime_error(fmt::format("libmodbus.so.5 has no {}", #f));
+    CATS_MODBUS_FUNCTIONS(CATS_MODBUS_RESOLVE)
+#undef CATS_MODBUS_RESOLVE
+    return l;
+  }();
+  return lib;
+}
+
+}  // namespace
 
 std::int64_t monotonic_ns() noexcept {
   timespec ts{};
@@ -58,25 +96,25 @@ Endpoint parse_endpoint(const std::string& text, std::string_view option, bool a
 }
 
 ModbusClient::ModbusClient(const Endpoint& at, int unit_id, double timeout_s) {
-  ctx_ = modbus_new_tcp(at.host.c_str(), at.port);
-  if (ctx_ == nullptr) throw std::runtime_error(fmt::format("modbus_new_tcp: {}", modbus_strerror(errno)));
-  modbus_set_slave(ctx_, unit_id);
+  ctx_ = mb().modbus_new_tcp(at.host.c_str(), at.port);
+  if (ctx_ == nullptr) throw std::runtime_error(fmt::format("modbus_new_tcp: {}", mb().modbus_strerror(errno)));
+  mb().modbus_set_slave(ctx_, unit_id);
   const double t = std::clamp(timeout_s, 1e-4, 10.0);
   const auto sec = static_cast<std::uint32_t>(t);
   const auto usec = static_cast<std::uint32_t>((t - sec) * 1e6);
-  modbus_set_response_timeout(ctx_, sec, usec);
-  modbus_set_error_recovery(ctx_, MODBUS_ERROR_RECOVERY_NONE);
+  mb().modbus_set_response_timeout(ctx_, sec, usec);
+  mb().modbus_set_error_recovery(ctx_, MODBUS_ERROR_RECOVERY_NONE);
 }
 
 ModbusClient::~ModbusClient() {
   close();
-  modbus_free(ctx_);
+  mb().modbus_free(ctx_);
 }
 
 bool ModbusClient::connect() noexcept {
   if (connected_) return true;
-  if (modbus_connect(ctx_) == -1) {
-    error_ = modbus_strerror(errno);
+  if (mb().modbus_connect(ctx_) == -1) {
+    error_ = mb().modbus_strerror(errno);
     return false;
   }
   connected_ = true;
@@ -84,16 +122,16 @@ bool ModbusClient::connect() noexcept {
 }
 
 void ModbusClient::close() noexcept {
-  if (connected_) modbus_close(ctx_);
+  if (connected_) mb().modbus_close(ctx_);
   connected_ = false;
 }
 
 bool ModbusClient::read(RegisterTable table, int start, std::span<std::uint16_t> regs) noexcept {
   const int n = static_cast<int>(regs.size());
-  const int got = table == RegisterTable::input ? modbus_read_input_registers(ctx_, start, n, regs.data())
-                                                : modbus_read_registers(ctx_, start, n, regs.data());
+  const int got = table == RegisterTable::input ? mb().modbus_read_input_registers(ctx_, start, n, regs.data())
+                                                : mb().modbus_read_registers(ctx_, start, n, regs.data());
   if (got != n) {
-    error_ = got == -1 ? modbus_strerror(errno) : fmt::format("{} registers of {}", got, n);
+    error_ = got == -1 ? mb().modbus_strerror(errno) : fmt::format("{} registers of {}", got, n);
     return false;
   }
   return true;
@@ -101,9 +139,9 @@ bool ModbusClient::read(RegisterTable table, int start, std::span<std::uint16_t>
 
 bool ModbusClient::write(int start, std::span<const std::uint16_t> regs) noexcept {
   const int n = static_cast<int>(regs.size());
-  const int put = modbus_write_registers(ctx_, start, n, regs.data());
+  const int put = mb().modbus_write_registers(ctx_, start, n, regs.data());
   if (put != n) {
-    error_ = put == -1 ? modbus_strerror(errno) : fmt::format("{} registers of {}", put, n);
+    error_ = put == -1 ? mb().modbus_strerror(errno) : fmt::format("{} registers of {}", put, n);
     return false;
   }
   return true;
@@ -111,25 +149,25 @@ bool ModbusClient::write(int start, std::span<const std::uint16_t> regs) noexcep
 
 ModbusServer::ModbusServer(const Endpoint& at, const RegisterMap& map) : map_(map) {
   clients_.fill(-1);
-  ctx_ = modbus_new_tcp(at.host.c_str(), at.port);
-  if (ctx_ == nullptr) throw std::runtime_error(fmt::format("modbus_new_tcp: {}", modbus_strerror(errno)));
+  ctx_ = mb().modbus_new_tcp(at.host.c_str(), at.port);
+  if (ctx_ == nullptr) throw std::runtime_error(fmt::format("modbus_new_tcp: {}", mb().modbus_strerror(errno)));
   const bool holding_sensors = map.sensor_table == RegisterTable::holding;
   const int holding = std::max(map.shadow.start + map.shadow.count, holding_sensors ? map.sensors.start + map.sensors.count : 0);
   const int input = holding_sensors ? 0 : map.sensors.start + map.sensors.count;
-  mapping_ = modbus_mapping_new(0, 0, holding, input);
-  if (mapping_ == nullptr) throw std::runtime_error(fmt::format("modbus_mapping_new: {}", modbus_strerror(errno)));
+  mapping_ = mb().modbus_mapping_new(0, 0, holding, input);
+  if (mapping_ == nullptr) throw std::runtime_error(fmt::format("modbus_mapping_new: {}", mb().modbus_strerror(errno)));
   request_.resize(MODBUS_TCP_MAX_ADU_LENGTH);
 }
 
 ModbusServer::~ModbusServer() {
   drop_all();
-  modbus_mapping_free(mapping_);
-  modbus_free(ctx_);
+  mb().modbus_mapping_free(mapping_);
+  mb().modbus_free(ctx_);
 }
 
 void ModbusServer::listen() {
-  listen_fd_ = modbus_tcp_listen(ctx_, static_cast<int>(kMaxClients));
-  if (listen_fd_ < 0) throw std::runtime_error(fmt::format("modbus_tcp_listen: {}", modbus_strerror(errno)));
+  listen_fd_ = mb().modbus_tcp_listen(ctx_, static_cast<int>(kMaxClients));
+  if (listen_fd_ < 0) throw std::runtime_error(fmt::format("modbus_tcp_listen: {}", mb().modbus_strerror(errno)));
 }
 
 void ModbusServer::drop_all() noexcept {
@@ -147,7 +185,7 @@ std::span<std::uint16_t> ModbusServer::sensor_registers() noexcept {
 }
 
 void ModbusServer::record_writes(const std::uint8_t* req, int length) noexcept {
-  const int h = modbus_get_header_length(ctx_);
+  const int h = mb().modbus_get_header_length(ctx_);
   if (length < h + 5) return;
   auto word = [&](int i) { return (static_cast<int>(req[h + i]) << 8) | req[h + i + 1]; };
   const int function = req[h];
@@ -191,7 +229,7 @@ void ModbusServer::serve_until(std::int64_t deadline_ns) noexcept {
     }
     if (listen_fd_ >= 0 && FD_ISSET(listen_fd_, &set)) {
       int fd = listen_fd_;
-      const int client = modbus_tcp_accept(ctx_, &fd);
+      const int client = mb().modbus_tcp_accept(ctx_, &fd);
       if (client >= 0) {
         auto slot = std::find(clients_.begin(), clients_.end(), -1);
         if (slot == clients_.end()) {
@@ -204,12 +242,12 @@ void ModbusServer::serve_until(std::int64_t deadline_ns) noexcept {
     }
     for (int& fd : clients_) {
       if (fd < 0 || !FD_ISSET(fd, &set)) continue;
-      modbus_set_socket(ctx_, fd);
-      const int n = modbus_receive(ctx_, request_.data());
+      mb().modbus_set_socket(ctx_, fd);
+      const int n = mb().modbus_receive(ctx_, request_.data());
       if (n > 0) {
         ++requests_;
         record_writes(request_.data(), n);
-        modbus_reply(ctx_, request_.data(), n, mapping_);
+        mb().modbus_reply(ctx_, request_.data(), n, mapping_);
       } else if (n == -1) {
         ::close(fd);  // the client went away (or sent garbage)
         fd = -1;
