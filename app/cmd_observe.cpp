@@ -28,14 +28,16 @@ Figure observe_figure(const Trajectory& tr, const ObserveStats& st, const std::s
   f.title = fmt::format("shadow {} beside the machine's controller; virtual torque sensor", controller);
   f.xlabel = "t (s)";
   const std::vector<double> t = tr.column_values("t_s");
-  auto series = [&](std::string_view col, std::string title, std::string colour, std::string style, double scale) {
+  auto line = [&](const std::vector<double>& y, std::string title, std::string colour, std::string style, double scale) {
     Series s{{}, {}, std::move(title), std::move(colour), std::move(style)};
-    const std::vector<double> y = tr.column_values(col);
     for (std::size_t k = 0; k < t.size(); ++k) {
       s.x.push_back(t[k]);
       s.y.push_back(y[k] * scale);
     }
     return decimate(s, 2000);
+  };
+  auto series = [&](std::string_view col, std::string title, std::string colour, std::string style, double scale) {
+    return line(tr.column_values(col), std::move(title), std::move(colour), std::move(style), scale);
   };
   Panel u;
   u.ylabel = "valve command";
@@ -54,32 +56,22 @@ Figure observe_figure(const Trajectory& tr, const ObserveStats& st, const std::s
   f.panels.push_back(std::move(p));
   if (st.has_load) {
     // The error with the a-priori bound of include/cats/observe.hpp (it needs the true torque).
-    Trajectory err;
-    err.columns = {"t_s", "e", "hi", "lo"};
     const std::vector<double> th = tr.column_values("observer_t_hat_nm"), load = tr.column_values("load_torque_nm");
-    double peak_e = std::isfinite(st.torque_error_bound_nm) ? st.torque_error_bound_nm : 0.0;
+    const double bound = std::isfinite(st.torque_error_bound_nm) ? st.torque_error_bound_nm : NAN;
+    std::vector<double> e_nm(t.size()), hi(t.size(), bound), lo(t.size(), -bound);
+    double peak_e = std::isfinite(bound) ? bound : 0.0;
     for (std::size_t k = 0; k < t.size(); ++k) {
-      const double b = std::isfinite(st.torque_error_bound_nm) ? st.torque_error_bound_nm : NAN;
-      err.values.insert(err.values.end(), {t[k], th[k] - load[k], b, -b});
-      if (t[k] - t.front() >= st.settle_s) peak_e = std::max(peak_e, std::abs(th[k] - load[k]));
+      e_nm[k] = th[k] - load[k];
+      if (t[k] - t.front() >= st.settle_s) peak_e = std::max(peak_e, std::abs(e_nm[k]));
     }
     const DisplayUnit ee = engineering_unit("N·m", peak_e);
     Panel e;
     e.ylabel = "T̂ − T";
     e.yunit = ee.name;
     e.ylimits = std::array<double, 2>{-1.5 * peak_e * ee.scale, 1.5 * peak_e * ee.scale};
-    auto err_series = [&](std::string_view col, std::string title, std::string style) {
-      Series s{{}, {}, std::move(title), palette_colour(1), std::move(style)};
-      const std::vector<double> y = err.column_values(col);
-      for (std::size_t k = 0; k < t.size(); ++k) {
-        s.x.push_back(t[k]);
-        s.y.push_back(y[k] * ee.scale);
-      }
-      return decimate(s, 2000);
-    };
-    e.series = {err_series("e", "virtual sensor's error", "lines lw 1.2"),
-                err_series("hi", fmt::format("± bound ({} s on)", st.settle_s), "lines lw 0.8 dt (4,3)"),
-                err_series("lo", "", "lines lw 0.8 dt (4,3)")};
+    e.series = {line(e_nm, "virtual sensor's error", palette_colour(1), "lines lw 1.2", ee.scale),
+                line(hi, fmt::format("± bound ({} s on)", st.settle_s), palette_colour(1), "lines lw 0.8 dt (4,3)", ee.scale),
+                line(lo, "", palette_colour(1), "lines lw 0.8 dt (4,3)", ee.scale)};
     f.panels.push_back(std::move(e));
   }
   if (tr.has_column("shadow_t_hat_nm")) {

@@ -83,7 +83,7 @@ struct MachineSample {
 // (shadow_columns()) and advances both memories. Nothing is ever applied. step() allocates nothing.
 class ShadowRunner {
  public:
-  // controller: a registered name. derive_velocity: v is the filtered difference of x
+  // controller: a registered name; scenario must outlive the runner (its reference). derive_velocity: v is the filtered difference of x
   // (sampling.hpp, the scenario's sensors.velocity_filter_time_constant_s), as a sampled loop
   // with velocity_source = "differentiated" does. Throws ScenarioError / std::invalid_argument.
   ShadowRunner(const Scenario& scenario, const std::string& controller, double period_s, bool derive_velocity,
@@ -153,7 +153,7 @@ struct ObserveStats {
   double rms_u_v = 0.0, rms_u_shadow_v = 0.0, rms_u_difference_v = 0.0, max_abs_u_difference_v = 0.0;
   double correlation_u = 0.0;  // Pearson's r of u and u_shadow (NaN if either is constant)
   bool has_load = false;
-  // Over the samples after settle_s (0.3 s after the first): observer's and (dobapc) the shadow's T̂ − T.
+  // From sample round(settle_s/Ts) on (0.3 s after the first): the sensor's and (dobapc) the shadow's T̂ − T.
   double settle_s = 0.3;
   double rms_torque_error_nm = 0.0, max_abs_torque_error_nm = 0.0, rms_load_torque_nm = 0.0;
   double torque_error_bound_nm = 0.0;  // the bound above over the same samples
