@@ -1,10 +1,10 @@
 // cats observe LOG.csv --scenario SCENARIO [--controller NAME] [--out DIR]: a machine's log through a
 // controller in shadow and the virtual torque sensor (docs/observe.md).
-#include <cmath>
-#include <iostream>
-
 #include <fmt/format.h>
 #include <fmt/ranges.h>
+
+#include <cmath>
+#include <iostream>
 #include <nlohmann/json.hpp>
 
 #include "cats/io/csv_writer.hpp"
@@ -28,7 +28,8 @@ Figure observe_figure(const Trajectory& tr, const ObserveStats& st, const std::s
   f.title = fmt::format("shadow {} beside the machine's controller; virtual torque sensor", controller);
   f.xlabel = "t (s)";
   const std::vector<double> t = tr.column_values("t_s");
-  auto line = [&](const std::vector<double>& y, std::string title, std::string colour, std::string style, double scale) {
+  auto line = [&](const std::vector<double>& y, std::string title, std::string colour, std::string style,
+                  double scale) {
     Series s{{}, {}, std::move(title), std::move(colour), std::move(style)};
     for (std::size_t k = 0; k < t.size(); ++k) {
       s.x.push_back(t[k]);
@@ -51,7 +52,8 @@ Figure observe_figure(const Trajectory& tr, const ObserveStats& st, const std::s
   Panel p;
   p.ylabel = "torque";
   p.yunit = eu.name;
-  if (st.has_load) p.series.push_back(series("load_torque_nm", "load torque (log)", "#000000", "lines lw 2.5", eu.scale));
+  if (st.has_load)
+    p.series.push_back(series("load_torque_nm", "load torque (log)", "#000000", "lines lw 2.5", eu.scale));
   p.series.push_back(series("observer_t_hat_nm", "T̂ virtual sensor", palette_colour(1), "lines lw 1.5", eu.scale));
   f.panels.push_back(std::move(p));
   if (st.has_load) {
@@ -69,9 +71,10 @@ Figure observe_figure(const Trajectory& tr, const ObserveStats& st, const std::s
     e.ylabel = "T̂ − T";
     e.yunit = ee.name;
     e.ylimits = std::array<double, 2>{-1.5 * peak_e * ee.scale, 1.5 * peak_e * ee.scale};
-    e.series = {line(e_nm, "virtual sensor's error", palette_colour(1), "lines lw 1.2", ee.scale),
-                line(hi, fmt::format("± bound ({} s on)", st.settle_s), palette_colour(1), "lines lw 0.8 dt (4,3)", ee.scale),
-                line(lo, "", palette_colour(1), "lines lw 0.8 dt (4,3)", ee.scale)};
+    e.series = {
+        line(e_nm, "virtual sensor's error", palette_colour(1), "lines lw 1.2", ee.scale),
+        line(hi, fmt::format("± bound ({} s on)", st.settle_s), palette_colour(1), "lines lw 0.8 dt (4,3)", ee.scale),
+        line(lo, "", palette_colour(1), "lines lw 0.8 dt (4,3)", ee.scale)};
     f.panels.push_back(std::move(e));
   }
   if (tr.has_column("shadow_t_hat_nm")) {
@@ -81,7 +84,8 @@ Figure observe_figure(const Trajectory& tr, const ObserveStats& st, const std::s
     Panel s;
     s.ylabel = fmt::format("T̂ of {}", controller);
     s.yunit = su.name;
-    if (st.has_load) s.series.push_back(series("load_torque_nm", "load torque (log)", "#000000", "lines lw 2.5", su.scale));
+    if (st.has_load)
+      s.series.push_back(series("load_torque_nm", "load torque (log)", "#000000", "lines lw 2.5", su.scale));
     s.series.push_back(series("shadow_t_hat_nm", fmt::format("T̂ of shadow {} (eq. 11 with γ1)", controller),
                               palette_colour(2), "lines lw 1.2", su.scale));
     f.panels.push_back(std::move(s));
@@ -152,16 +156,18 @@ void cmd_observe(const Options& o) {
     if (fig.status == FigureStatus::no_gnuplot) std::cerr << "cats: warning: figure not drawn: " << fig.message << '\n';
   });
   tx.commit();
-  std::cout << fmt::format("{}: {} samples at {} s ({} resampled, {} duplicates and {} rows with missing values dropped{})\n",
-                           o.log, st.samples, log.period_s, log.resampled_count, log.duplicates_dropped,
-                           log.missing_dropped, log.velocity_derived ? ", v derived from x" : "");
+  std::cout << fmt::format(
+      "{}: {} samples at {} s ({} resampled, {} duplicates and {} rows with missing values dropped{})\n", o.log,
+      st.samples, log.period_s, log.resampled_count, log.duplicates_dropped, log.missing_dropped,
+      log.velocity_derived ? ", v derived from x" : "");
   std::cout << fmt::format("  shadow {}: rms u {:.4g} V, rms u_shadow {:.4g} V, rms difference {:.4g} V, r = {:.4f}\n",
                            controller, st.rms_u_v, st.rms_u_shadow_v, st.rms_u_difference_v, st.correlation_u);
   if (st.has_load) {
-    std::cout << fmt::format("  virtual torque sensor after {} s: rms error {:.4g} N·m, max {:.4g} N·m (bound {:.4g}), "
-                             "rms load {:.4g} N·m\n",
-                             st.settle_s, st.rms_torque_error_nm, st.max_abs_torque_error_nm, st.torque_error_bound_nm,
-                             st.rms_load_torque_nm);
+    std::cout << fmt::format(
+        "  virtual torque sensor after {} s: rms error {:.4g} N·m, max {:.4g} N·m (bound {:.4g}), "
+        "rms load {:.4g} N·m\n",
+        st.settle_s, st.rms_torque_error_nm, st.max_abs_torque_error_nm, st.torque_error_bound_nm,
+        st.rms_load_torque_nm);
     if (std::isfinite(st.rms_shadow_torque_error_nm)) {
       std::cout << fmt::format("  T̂ of shadow {}: rms error {:.4g} N·m, max {:.4g} N·m\n", controller,
                                st.rms_shadow_torque_error_nm, st.max_abs_shadow_torque_error_nm);
@@ -185,8 +191,9 @@ void register_observe(CLI::App& app) {
       ->required();
   cmd->add_option("--set", o.overrides, "Override a scenario key before validation (repeatable), as for cats run")
       ->allow_extra_args(false);
-  cmd->add_option("--controller", o.controller,
-                  fmt::format("Controller in shadow, one of {} (default: dobapc)", fmt::join(controller_names(), ", ")));
+  cmd->add_option(
+      "--controller", o.controller,
+      fmt::format("Controller in shadow, one of {} (default: dobapc)", fmt::join(controller_names(), ", ")));
   cmd->add_option("--max-gap-samples", o.max_gap_samples,
                   "The longest gap between usable rows that is interpolated, in periods (default 10)");
   cmd->add_option("--out", o.out,

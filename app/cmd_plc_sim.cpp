@@ -2,10 +2,10 @@
 // cats shadow (docs/observe.md). The scenario's plant runs under its own controller (default pid)
 // in sampled mode; its samples are served over Modbus TCP in real time (or --time-scale faster).
 // The shadow's commands never act on this plant, so the run is computed first and then served.
+#include <fmt/format.h>
+
 #include <cmath>
 #include <iostream>
-
-#include <fmt/format.h>
 #include <nlohmann/json.hpp>
 
 #include "cats/io/register_map.hpp"
@@ -109,8 +109,9 @@ void register_plc_sim(CLI::App& app) {
   cmd->add_option("--modbus-listen", o.listen, "Address to listen on (default 127.0.0.1:1502)");
   cmd->add_flag("--allow-remote", o.allow_remote, "Allow an address outside 127.0.0.0/8");
   cmd->add_option("--time-scale", o.time_scale, "Samples served this many times faster than real time (default 1)");
-  cmd->add_option("--drop-at-s", o.drop_at_s,
-                  "At this plant time, close every connection and stop listening for --outage-s (tests connection loss)");
+  cmd->add_option(
+      "--drop-at-s", o.drop_at_s,
+      "At this plant time, close every connection and stop listening for --outage-s (tests connection loss)");
   cmd->add_option("--outage-s", o.outage_s, "How long the outage of --drop-at-s lasts, plant time (default 0.5)");
   cmd->add_option("--out", o.out, "Output folder (default: results/<scenario name>/plc-sim)");
   cmd->callback([] { guarded([] { cmd_plc_sim(o); }); });

@@ -2,12 +2,12 @@
 // a controller in shadow beside a PLC's own (docs/observe.md). Every period it reads the sensor
 // block, steps the controller and the virtual torque sensor, writes the command and the estimates
 // to the map's shadow block (and nowhere else) and logs everything as it goes.
+#include <fmt/format.h>
+
 #include <algorithm>
 #include <array>
 #include <cmath>
 #include <iostream>
-
-#include <fmt/format.h>
 #include <nlohmann/json.hpp>
 
 #include "cats/io/csv_writer.hpp"
@@ -137,7 +137,8 @@ void cmd_shadow(const Options& o) {
       } else {
         ++n.connect_failures;
         if (n.connect_failures == 1 || n.connect_failures % 50 == 0) {
-          event("connect failed", fmt::format("{}:{}: {} ({} failures)", at.host, at.port, client.error(), n.connect_failures));
+          event("connect failed",
+                fmt::format("{}:{}: {} ({} failures)", at.host, at.port, client.error(), n.connect_failures));
         }
         next_connect_ns = woke + static_cast<std::int64_t>(o.reconnect_s * 1e9);
       }
@@ -167,8 +168,8 @@ void cmd_shadow(const Options& o) {
           const double v = decode_field(map.sensors, f, sensors);
           if ((f.min && v < *f.min) || (f.max && v > *f.max)) {
             ++n.implausible;
-            event("implausible", fmt::format("{} = {} outside [{}, {}] at counter {}", f.name, v, f.min.value_or(-INFINITY),
-                                             f.max.value_or(INFINITY), counter));
+            event("implausible", fmt::format("{} = {} outside [{}, {}] at counter {}", f.name, v,
+                                             f.min.value_or(-INFINITY), f.max.value_or(INFINITY), counter));
             usable = false;
           }
         }
@@ -184,11 +185,12 @@ void cmd_shadow(const Options& o) {
           const double load = f_load != nullptr ? decode_field(map.sensors, *f_load, sensors) : 0.0;
           const double u_shadow = runner.step(s, load, false, std::span<double>(row.data(), n_runner));
           ++n.steps;
-          const std::array<std::pair<std::string_view, double>, 5> out = {{{"u_shadow_v", u_shadow},
-                                                                           {"t_hat_nm", row[runner.col_t_hat]},
-                                                                           {"b_hat_n_m_s", row[runner.col_b_hat]},
-                                                                           {"v_hat_mps", row[runner.col_v_hat]},
-                                                                           {"heartbeat", static_cast<double>(n.steps)}}};
+          const std::array<std::pair<std::string_view, double>, 5> out = {
+              {{"u_shadow_v", u_shadow},
+               {"t_hat_nm", row[runner.col_t_hat]},
+               {"b_hat_n_m_s", row[runner.col_b_hat]},
+               {"v_hat_mps", row[runner.col_v_hat]},
+               {"heartbeat", static_cast<double>(n.steps)}}};
           for (const auto& [name, value] : out) {
             if (const RegisterField* f = map.shadow.find(name)) encode_field(map.shadow, *f, value, block);
           }

@@ -2,10 +2,10 @@
 
 #include <arpa/inet.h>
 #include <dlfcn.h>
+#include <fmt/format.h>
+#include <modbus/modbus.h>
 #include <sys/select.h>
 #include <unistd.h>
-
-#include <modbus/modbus.h>
 
 #include <algorithm>
 #include <cerrno>
@@ -13,8 +13,6 @@
 #include <cstring>
 #include <ctime>
 #include <stdexcept>
-
-#include <fmt/format.h>
 
 #include "cats/scenario/scenario.hpp"
 
@@ -26,12 +24,14 @@ namespace {
 // then starts without mapping it (about 0.5-1 ms a process on this machine, measured with
 // `cats --version`; issue 10 keeps start-up short).
 struct ModbusLibrary {
-#define CATS_MODBUS_FUNCTIONS(X)                                                                              \
-  X(modbus_new_tcp) X(modbus_set_slave) X(modbus_set_response_timeout) X(modbus_set_error_recovery)          \
-  X(modbus_free) X(modbus_connect) X(modbus_close) X(modbus_strerror) X(modbus_read_input_registers)          \
-  X(modbus_read_registers) X(modbus_write_registers) X(modbus_mapping_new) X(modbus_mapping_free)             \
-  X(modbus_tcp_listen) X(modbus_get_header_length) X(modbus_tcp_accept) X(modbus_set_socket) X(modbus_receive) \
-  X(modbus_reply)
+// clang-format off
+#define CATS_MODBUS_FUNCTIONS(X)                                                                             \
+  X(modbus_new_tcp) X(modbus_set_slave) X(modbus_set_response_timeout) X(modbus_set_error_recovery)         \
+  X(modbus_free) X(modbus_connect) X(modbus_close) X(modbus_strerror) X(modbus_read_input_registers)         \
+  X(modbus_read_registers) X(modbus_write_registers) X(modbus_mapping_new) X(modbus_mapping_free)            \
+  X(modbus_tcp_listen) X(modbus_get_header_length) X(modbus_tcp_accept) X(modbus_set_socket)                 \
+  X(modbus_receive) X(modbus_reply)
+// clang-format on
 #define CATS_MODBUS_POINTER(f) decltype(&::f) f = nullptr;
   CATS_MODBUS_FUNCTIONS(CATS_MODBUS_POINTER)
 #undef CATS_MODBUS_POINTER
@@ -42,11 +42,12 @@ const ModbusLibrary& mb() {
     void* h = dlopen("libmodbus.so.5", RTLD_NOW | RTLD_LOCAL);
     if (h == nullptr) {
       const char* why = dlerror();
-      throw std::runtime_error(fmt::format("cannot load libmodbus (Debian: libmodbus5): {}", why != nullptr ? why : "?"));
+      throw std::runtime_error(
+          fmt::format("cannot load libmodbus (Debian: libmodbus5): {}", why != nullptr ? why : "?"));
     }
     ModbusLibrary l;
-#define CATS_MODBUS_RESOLVE(f)                                                                   \
-  l.f = reinterpret_cast<decltype(l.f)>(dlsym(h, #f));                                          \
+#define CATS_MODBUS_RESOLVE(f)                         \
+  l.f = reinterpret_cast<decltype(l.f)>(dlsym(h, #f)); \
   if (l.f == nullptr) throw std::runtime_error(fmt::format("libmodbus.so.5 has no {}", #f));
     CATS_MODBUS_FUNCTIONS(CATS_MODBUS_RESOLVE)
 #undef CATS_MODBUS_RESOLVE
@@ -74,23 +75,25 @@ void sleep_until_ns(std::int64_t t_ns) noexcept {
 Endpoint parse_endpoint(const std::string& text, std::string_view option, bool allow_remote) {
   const auto colon = text.rfind(':');
   auto bad = [&](std::string_view why) {
-    return ScenarioError(fmt::format("{} {}: expected HOST:PORT with HOST an IPv4 address and PORT in 1…65535 ({})", option,
-                                     text, why));
+    return ScenarioError(
+        fmt::format("{} {}: expected HOST:PORT with HOST an IPv4 address and PORT in 1…65535 ({})", option, text, why));
   };
   if (colon == std::string::npos || colon == 0) throw bad("no ':'");
   Endpoint e;
   e.host = text.substr(0, colon);
   const std::string port = text.substr(colon + 1);
-  if (port.empty() || port.size() > 5 || port.find_first_not_of("0123456789") != std::string::npos) throw bad("the port");
+  if (port.empty() || port.size() > 5 || port.find_first_not_of("0123456789") != std::string::npos)
+    throw bad("the port");
   e.port = std::stoi(port);
   if (e.port < 1 || e.port > 65535) throw bad("the port");
   in_addr addr{};
   if (inet_pton(AF_INET, e.host.c_str(), &addr) != 1) throw bad("the host");
   const bool loopback = (ntohl(addr.s_addr) >> 24) == 127;
   if (!loopback && !allow_remote) {
-    throw ScenarioError(fmt::format("{} {}: {} is not on this machine (127.0.0.0/8); cats talks to another host only "
-                                    "with --allow-remote",
-                                    option, text, e.host));
+    throw ScenarioError(
+        fmt::format("{} {}: {} is not on this machine (127.0.0.0/8); cats talks to another host only "
+                    "with --allow-remote",
+                    option, text, e.host));
   }
   return e;
 }
@@ -152,7 +155,8 @@ ModbusServer::ModbusServer(const Endpoint& at, const RegisterMap& map) : map_(ma
   ctx_ = mb().modbus_new_tcp(at.host.c_str(), at.port);
   if (ctx_ == nullptr) throw std::runtime_error(fmt::format("modbus_new_tcp: {}", mb().modbus_strerror(errno)));
   const bool holding_sensors = map.sensor_table == RegisterTable::holding;
-  const int holding = std::max(map.shadow.start + map.shadow.count, holding_sensors ? map.sensors.start + map.sensors.count : 0);
+  const int holding =
+      std::max(map.shadow.start + map.shadow.count, holding_sensors ? map.sensors.start + map.sensors.count : 0);
   const int input = holding_sensors ? 0 : map.sensors.start + map.sensors.count;
   mapping_ = mb().modbus_mapping_new(0, 0, holding, input);
   if (mapping_ == nullptr) throw std::runtime_error(fmt::format("modbus_mapping_new: {}", mb().modbus_strerror(errno)));
@@ -180,7 +184,8 @@ void ModbusServer::drop_all() noexcept {
 }
 
 std::span<std::uint16_t> ModbusServer::sensor_registers() noexcept {
-  std::uint16_t* table = map_.sensor_table == RegisterTable::input ? mapping_->tab_input_registers : mapping_->tab_registers;
+  std::uint16_t* table =
+      map_.sensor_table == RegisterTable::input ? mapping_->tab_input_registers : mapping_->tab_registers;
   return {table + map_.sensors.start, static_cast<std::size_t>(map_.sensors.count)};
 }
 
@@ -192,14 +197,21 @@ void ModbusServer::record_writes(const std::uint8_t* req, int length) noexcept {
   int address = -1, count = 0;
   switch (function) {
     case MODBUS_FC_WRITE_SINGLE_REGISTER:
-    case MODBUS_FC_MASK_WRITE_REGISTER: address = word(1), count = 1; break;
-    case MODBUS_FC_WRITE_MULTIPLE_REGISTERS: address = word(1), count = word(3); break;
+    case MODBUS_FC_MASK_WRITE_REGISTER:
+      address = word(1), count = 1;
+      break;
+    case MODBUS_FC_WRITE_MULTIPLE_REGISTERS:
+      address = word(1), count = word(3);
+      break;
     case MODBUS_FC_WRITE_AND_READ_REGISTERS:
       if (length >= h + 9) address = word(5), count = word(7);
       break;
     case MODBUS_FC_WRITE_SINGLE_COIL:
-    case MODBUS_FC_WRITE_MULTIPLE_COILS: ++coil_writes_; return;
-    default: return;
+    case MODBUS_FC_WRITE_MULTIPLE_COILS:
+      ++coil_writes_;
+      return;
+    default:
+      return;
   }
   for (int a = address; a >= 0 && a < address + count && a <= 65535; ++a) ++holding_writes_[a];
 }

@@ -53,7 +53,7 @@ class ModbusServer {
   ~ModbusServer();
   ModbusServer(const ModbusServer&) = delete;
   ModbusServer& operator=(const ModbusServer&) = delete;
-  void listen();         // throws std::runtime_error when the address cannot be bound
+  void listen();             // throws std::runtime_error when the address cannot be bound
   void drop_all() noexcept;  // closes every connection and the listening socket (a simulated outage)
   [[nodiscard]] bool listening() const noexcept { return listen_fd_ >= 0; }
   // The sensor block's registers, written before they are served.

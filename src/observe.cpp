@@ -1,11 +1,11 @@
 #include "cats/observe.hpp"
 
+#include <fmt/format.h>
+
 #include <algorithm>
 #include <cmath>
 #include <limits>
 #include <stdexcept>
-
-#include <fmt/format.h>
 
 #include "cats/registry.hpp"
 #include "cats/scenario/scenario.hpp"
@@ -31,7 +31,8 @@ double critical_beta1(const ReducedParams& model, double alpha, double period_s)
 }
 
 TorqueObserver::TorqueObserver(TorqueObserverParams p, double period_s) : p_(std::move(p)), ts_(period_s) {
-  if (!(period_s > 0.0) || !std::isfinite(period_s)) throw std::invalid_argument("torque observer: period_s must be > 0");
+  if (!(period_s > 0.0) || !std::isfinite(period_s))
+    throw std::invalid_argument("torque observer: period_s must be > 0");
   if (!(p_.alpha > 0.0) || !(p_.beta1 >= 0.0) || !(p_.beta2 >= 0.0)) {
     throw std::invalid_argument("torque observer: expected alpha > 0, beta1 >= 0, beta2 >= 0");
   }
@@ -60,8 +61,8 @@ void TorqueObserver::advance(std::span<double, 3> xo, const Measurement& y) cons
 }
 
 double torque_error_bound(const TorqueObserver& observer, std::span<const double> v_mps, std::span<const double> p1_pa,
-                          std::span<const double> load_torque_nm, std::span<const double> b_hat_n_m_s, std::size_t first,
-                          std::size_t last) {
+                          std::span<const double> load_torque_nm, std::span<const double> b_hat_n_m_s,
+                          std::size_t first, std::size_t last) {
   const TorqueObserverParams& p = observer.params();
   const double ts = observer.period_s();
   const double a = model_a(p.model), k = model_k(p.model), j = p.model.inertia_kg_m2;
@@ -69,7 +70,8 @@ double torque_error_bound(const TorqueObserver& observer, std::span<const double
   last = std::min(last, v_mps.size() - 1);
   for (std::size_t i = first; i < last; ++i) {
     max_dt = std::max(max_dt, std::abs(load_torque_nm[i + 1] - load_torque_nm[i]));
-    const double f = a * (p1_pa[i] - p.model.passive_pressure_pa) - k * load_torque_nm[i] - v_mps[i] * b_hat_n_m_s[i] / j;
+    const double f =
+        a * (p1_pa[i] - p.model.passive_pressure_pa) - k * load_torque_nm[i] - v_mps[i] * b_hat_n_m_s[i] / j;
     max_w = std::max(max_w, std::abs(v_mps[i + 1] - v_mps[i] - ts * f));
   }
   return 4.0 / (1.0 - observer.decay()) * max_dt + max_w / (ts * k);
@@ -98,7 +100,8 @@ ShadowRunner::ShadowRunner(const Scenario& scenario, const std::string& controll
       with_load_(with_load),
       diff_(scenario.sim.sampling.sensors.velocity_filter_time_constant_s, period_s) {
   throw_if_invalid(controller_->name(), controller_->validate(ValidationContext::sampled_every(period_s)));
-  if (controller_->state_size() > kMaxControllerStates) throw std::invalid_argument("shadow: too many controller states");
+  if (controller_->state_size() > kMaxControllerStates)
+    throw std::invalid_argument("shadow: too many controller states");
   columns_ = {"t_s", "resampled", "xd_m", "x_m", "v_mps", "p1_pa", "p2_pa", "u_v", "u_shadow_v"};
   col_v = 4;
   col_u_shadow = 8;
@@ -115,7 +118,8 @@ ShadowRunner::ShadowRunner(const Scenario& scenario, const std::string& controll
   controller_->initial_state(xc_);
 }
 
-double ShadowRunner::step(const MachineSample& s, double load_torque_nm, bool resampled, std::span<double> out) noexcept {
+double ShadowRunner::step(const MachineSample& s, double load_torque_nm, bool resampled,
+                          std::span<double> out) noexcept {
   Measurement y = s.y;
   y.t_s = s.t_s;
   if (derive_velocity_) y.v_mps = diff_.update(diff_memory_, y.x_m);
@@ -128,7 +132,8 @@ double ShadowRunner::step(const MachineSample& s, double load_torque_nm, bool re
   const double u_shadow = controller_->sampled_command_and_advance(xc_, y, r, limit_v_, ts_, xc_next_);
   controller_->signals(xc_, y, r, signals_);
   std::size_t i = 0;
-  for (double v : {s.t_s, resampled ? 1.0 : 0.0, r.x_m, y.x_m, y.v_mps, y.p1_pa, y.p2_pa, s.u_v, u_shadow}) out[i++] = v;
+  for (double v : {s.t_s, resampled ? 1.0 : 0.0, r.x_m, y.x_m, y.v_mps, y.p1_pa, y.p2_pa, s.u_v, u_shadow})
+    out[i++] = v;
   if (with_load_) out[i++] = load_torque_nm;
   for (double v : xo_) out[i++] = v;
   for (double v : xc_) out[i++] = v;
@@ -191,7 +196,8 @@ ConditionedLog condition_log(const MachineLog& log, const LogConditioning& setti
       throw ScenarioError(fmt::format("{}:{}: column 't_s': expected a time, got a missing value", name, log.lines[i]));
     }
     if (std::any_of(v.begin(), v.end(), [](double x) { return std::isnan(x); })) {
-      out.warnings.push_back(fmt::format("{}:{}: a missing value: row dropped (the instant is interpolated)", name, log.lines[i]));
+      out.warnings.push_back(
+          fmt::format("{}:{}: a missing value: row dropped (the instant is interpolated)", name, log.lines[i]));
       ++out.missing_dropped;
       continue;
     }
@@ -199,13 +205,15 @@ ConditionedLog condition_log(const MachineLog& log, const LogConditioning& setti
       const std::size_t prev = keep.back();
       const double tp = log.t_s[prev];
       if (log.t_s[i] < tp) {
-        throw ScenarioError(fmt::format("{}:{}: column 't_s': time {} goes back from {} at line {} (expected rows in time order)",
-                                        name, log.lines[i], log.t_s[i], tp, log.lines[prev]));
+        throw ScenarioError(
+            fmt::format("{}:{}: column 't_s': time {} goes back from {} at line {} (expected rows in time order)", name,
+                        log.lines[i], log.t_s[i], tp, log.lines[prev]));
       }
       if (log.t_s[i] == tp) {
         if (value_row(prev) != v) {
-          throw ScenarioError(fmt::format("{}:{}: time {} repeats line {} with different values (expected one row per instant)",
-                                          name, log.lines[i], log.t_s[i], log.lines[prev]));
+          throw ScenarioError(
+              fmt::format("{}:{}: time {} repeats line {} with different values (expected one row per instant)", name,
+                          log.lines[i], log.t_s[i], log.lines[prev]));
         }
         out.warnings.push_back(fmt::format("{}:{}: repeats line {}: row dropped", name, log.lines[i], log.lines[prev]));
         ++out.duplicates_dropped;
@@ -214,7 +222,8 @@ ConditionedLog condition_log(const MachineLog& log, const LogConditioning& setti
     }
     keep.push_back(i);
   }
-  if (keep.size() < 3) throw ScenarioError(fmt::format("{}: expected at least 3 usable rows, got {}", name, keep.size()));
+  if (keep.size() < 3)
+    throw ScenarioError(fmt::format("{}: expected at least 3 usable rows, got {}", name, keep.size()));
   std::vector<double> t(keep.size());
   for (std::size_t i = 0; i < keep.size(); ++i) t[i] = log.t_s[keep[i]];
   double ts = median_step(t);
@@ -224,10 +233,11 @@ ConditionedLog condition_log(const MachineLog& log, const LogConditioning& setti
   const double max_gap_s = settings.max_gap_samples * ts;
   for (std::size_t i = 1; i < keep.size(); ++i) {
     if (t[i] - t[i - 1] > max_gap_s + tol) {
-      throw ScenarioError(fmt::format("{}:{}: a gap of {} s after line {} ({:.1f} periods of {} s; at most {} are interpolated: "
-                                      "--max-gap-samples)",
-                                      name, log.lines[keep[i]], t[i] - t[i - 1], log.lines[keep[i - 1]],
-                                      (t[i] - t[i - 1]) / ts, ts, settings.max_gap_samples));
+      throw ScenarioError(
+          fmt::format("{}:{}: a gap of {} s after line {} ({:.1f} periods of {} s; at most {} are interpolated: "
+                      "--max-gap-samples)",
+                      name, log.lines[keep[i]], t[i] - t[i - 1], log.lines[keep[i - 1]], (t[i] - t[i - 1]) / ts, ts,
+                      settings.max_gap_samples));
     }
   }
   const double span = t.back() - t.front();

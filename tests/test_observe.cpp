@@ -6,7 +6,6 @@
 #include <charconv>
 #include <cmath>
 #include <functional>
-
 #include <nlohmann/json.hpp>
 
 #include "cats/io/register_map.hpp"
@@ -32,8 +31,9 @@ std::string shortest(double v) {
 // `controller` looks like (one row per sample, the sensors as the controller read them).
 Scenario sampled_paper(double duration_s) {
   return load_scenario(test::paper_scenario(),
-                       std::vector<std::string>{"control.mode=\"sampled\"", "control.sample_period_s=1e-3", "scenario.output_period_s=1e-3",
-                        "scenario.duration_s=" + shortest(duration_s), "dobapc.discretisation=\"zoh\""});
+                       std::vector<std::string>{
+                           "control.mode=\"sampled\"", "control.sample_period_s=1e-3", "scenario.output_period_s=1e-3",
+                           "scenario.duration_s=" + shortest(duration_s), "dobapc.discretisation=\"zoh\""});
 }
 
 struct Replay {
@@ -96,14 +96,16 @@ TEST(Observe, VirtualTorqueSensorTracksAPidRunWithinTheDerivedBound) {
   // The bound of include/cats/observe.hpp, written out again from the gains.
   const auto& m = sc.params<DobapcParams>("dobapc").model;
   const double ts = 1e-3, alpha = sc.params<DobapcParams>("dobapc").alpha;
-  const double k = m.lever_arm_m / m.inertia_kg_m2, a = 2.0 * m.piston_area_m2 * m.lever_arm_m * m.lever_arm_m / m.inertia_kg_m2;
+  const double k = m.lever_arm_m / m.inertia_kg_m2,
+               a = 2.0 * m.piston_area_m2 * m.lever_arm_m * m.lever_arm_m / m.inertia_kg_m2;
   const double c = std::exp(-alpha * ts), phi = (1.0 - c) / alpha;
   const double beta1 = alpha * (1.0 - c) / (4.0 * k * k * ts);
   const std::size_t first = 300;  // 0.3 s: the transient ∝ k·z0^k, z0 = (1 + c)/2 ≈ 0.57, is gone
   double max_dt = 0.0, max_w = 0.0, max_err = 0.0, rms_load = 0.0;
   std::vector<double> w(torque.size(), 0.0);
   for (std::size_t i = 0; i + 1 < torque.size(); ++i) {
-    w[i] = v[i + 1] - v[i] - ts * (a * (p1[i] - m.passive_pressure_pa) - k * torque[i] - v[i] * b_hat[i] / m.inertia_kg_m2);
+    w[i] = v[i + 1] - v[i] -
+           ts * (a * (p1[i] - m.passive_pressure_pa) - k * torque[i] - v[i] * b_hat[i] / m.inertia_kg_m2);
     if (i >= first) {
       max_dt = std::max(max_dt, std::abs(torque[i + 1] - torque[i]));
       max_w = std::max(max_w, std::abs(w[i]));
@@ -139,7 +141,8 @@ TEST(Observe, VirtualTorqueSensorTracksAPidRunWithinTheDerivedBound) {
 
 // Row i of a regular log at 1 ms (t, x, v, p1, p2, u, load).
 std::string row_at(int i) {
-  return shortest(i * 1e-3) + "," + shortest(1e-5 * i) + ",0.01," + shortest(1e6 + 1e4 * i) + ",5e5," + shortest(0.1 * i) + ",1e6";
+  return shortest(i * 1e-3) + "," + shortest(1e-5 * i) + ",0.01," + shortest(1e6 + 1e4 * i) + ",5e5," +
+         shortest(0.1 * i) + ",1e6";
 }
 
 // Eleven such rows, row i changed by edit (cleared: dropped).
@@ -166,8 +169,8 @@ TEST(ObserveLog, AGapIsInterpolatedUpToTheLimitAndRejectedBeyond) {
   TempDir dir;
   // Rows 4–6 missing: instants interpolated, u held from row 3.
   const auto short_gap = dir.write("short.csv", log_text([](int i, std::string& row) {
-    if (i >= 4 && i <= 6) row.clear();
-  }));
+                                     if (i >= 4 && i <= 6) row.clear();
+                                   }));
   const ConditionedLog log = condition_log(read_machine_log(short_gap));
   ASSERT_EQ(log.samples.size(), 11u);
   EXPECT_EQ(log.resampled_count, 3u);
@@ -177,9 +180,9 @@ TEST(ObserveLog, AGapIsInterpolatedUpToTheLimitAndRejectedBeyond) {
   EXPECT_DOUBLE_EQ(log.samples[5].u_v, 0.3);
   // Row 8 goes to t = 0.030: a gap of 23 periods.
   const auto long_gap = dir.write("long.csv", log_text([](int i, std::string& row) {
-    if (i == 8) row = "0.030,0,0,1e6,5e5,0,1e6";
-    if (i > 8) row.clear();
-  }));
+                                    if (i == 8) row = "0.030,0,0,1e6,5e5,0,1e6";
+                                    if (i > 8) row.clear();
+                                  }));
   const std::string e = error_of(long_gap);
   EXPECT_NE(e.find("long.csv:10: a gap of"), std::string::npos) << e;
   EXPECT_NE(e.find("after line 9"), std::string::npos) << e;
@@ -201,16 +204,17 @@ TEST(ObserveLog, ARepeatedRowIsDroppedAndAConflictingOneRejected) {
   const std::string e = error_of(dir.write("conflict.csv", conflict));
   EXPECT_NE(e.find("conflict.csv:6: time 0.003 repeats line 5 with different values"), std::string::npos) << e;
   const std::string back = error_of(dir.write("back.csv", log_text([](int i, std::string& row) {
-    if (i == 6) row = "0.001,0,0,1e6,5e5,0,1e6";
-  })));
-  EXPECT_NE(back.find("back.csv:8: column 't_s': time 0.001 goes back from 0.005 at line 7"), std::string::npos) << back;
+                                                if (i == 6) row = "0.001,0,0,1e6,5e5,0,1e6";
+                                              })));
+  EXPECT_NE(back.find("back.csv:8: column 't_s': time 0.001 goes back from 0.005 at line 7"), std::string::npos)
+      << back;
 }
 
 TEST(ObserveLog, AMissingValueDropsTheRowAndATextCellIsAnError) {
   TempDir dir;
   const auto nan = dir.write("nan.csv", log_text([](int i, std::string& row) {
-    if (i == 4) row = "0.004,4e-5,NaN,1.04e6,5e5,0.4,1e6";
-  }));
+                               if (i == 4) row = "0.004,4e-5,NaN,1.04e6,5e5,0.4,1e6";
+                             }));
   const ConditionedLog log = condition_log(read_machine_log(nan));
   EXPECT_EQ(log.missing_dropped, 1u);
   EXPECT_EQ(log.resampled_count, 1u);
@@ -219,12 +223,12 @@ TEST(ObserveLog, AMissingValueDropsTheRowAndATextCellIsAnError) {
   ASSERT_EQ(log.warnings.size(), 1u);
   EXPECT_NE(log.warnings[0].find("nan.csv:6: a missing value"), std::string::npos) << log.warnings[0];
   const std::string e = error_of(dir.write("text.csv", log_text([](int i, std::string& row) {
-    if (i == 2) row = "0.002,2e-5,0.01,oops,5e5,0.2,1e6";
-  })));
+                                             if (i == 2) row = "0.002,2e-5,0.01,oops,5e5,0.2,1e6";
+                                           })));
   EXPECT_NE(e.find("text.csv:4: column 'p1_pa': expected a finite number, got 'oops'"), std::string::npos) << e;
   const std::string t = error_of(dir.write("t.csv", log_text([](int i, std::string& row) {
-    if (i == 2) row = ",2e-5,0.01,1e6,5e5,0.2,1e6";
-  })));
+                                             if (i == 2) row = ",2e-5,0.01,1e6,5e5,0.2,1e6";
+                                           })));
   EXPECT_NE(t.find("t.csv:4: column 't_s': expected a time"), std::string::npos) << t;
 }
 
@@ -232,8 +236,8 @@ TEST(ObserveLog, IrregularTimesAreResampledOntoTheMedianPeriod) {
   TempDir dir;
   // Row 5 is 0.4 ms late: instant 5 is interpolated between rows 4 and 5 and the period stays 1 ms.
   const auto late = dir.write("late.csv", log_text([](int i, std::string& row) {
-    if (i == 5) row = "0.0054,5.4e-5,0.01,1.054e6,5e5,0.5,1e6";
-  }));
+                                if (i == 5) row = "0.0054,5.4e-5,0.01,1.054e6,5e5,0.5,1e6";
+                              }));
   const ConditionedLog log = condition_log(read_machine_log(late));
   EXPECT_EQ(log.period_s, 1e-3);
   EXPECT_EQ(log.resampled_count, 1u);
@@ -248,16 +252,17 @@ TEST(ObserveCli, WritesTheReplayAndRefusesABadLogWithExit2) {
   (void)closed_loop(sc, "pid", dir / "log.csv");
   const std::string cli = test::shell_quote(CATS_CLI);
   const std::string scenario = test::shell_quote(test::paper_scenario().string());
-  const auto ok = test::run_shell(cli + " observe " + test::shell_quote((dir / "log.csv").string()) + " --scenario " +
-                                  scenario + " --controller adrc --no-figures --out " + test::shell_quote((dir / "out").string()));
+  const auto ok =
+      test::run_shell(cli + " observe " + test::shell_quote((dir / "log.csv").string()) + " --scenario " + scenario +
+                      " --controller adrc --no-figures --out " + test::shell_quote((dir / "out").string()));
   ASSERT_EQ(ok.status, 0) << ok.out;
   const nlohmann::json j = nlohmann::json::parse(test::read_text(dir / "out" / "observe.json"));
   EXPECT_EQ(j["samples"], 501);
   EXPECT_EQ(j["controller"], "adrc");
   EXPECT_NE(test::read_text(dir / "out" / "observe.csv").find("shadow_f_hat_mps3"), std::string::npos);
   const auto bad = dir.write("bad.csv", log_text([](int i, std::string& row) {
-    if (i == 6) row = "0.001,0,0,1e6,5e5,0,1e6";
-  }));
+                               if (i == 6) row = "0.001,0,0,1e6,5e5,0,1e6";
+                             }));
   const auto refused = test::run_shell(cli + " observe " + test::shell_quote(bad.string()) + " --scenario " + scenario +
                                        " --out " + test::shell_quote((dir / "bad").string()));
   EXPECT_EQ(refused.status, 2) << refused.out;
@@ -265,7 +270,9 @@ TEST(ObserveCli, WritesTheReplayAndRefusesABadLogWithExit2) {
   EXPECT_FALSE(std::filesystem::exists(dir / "bad"));
 }
 
-std::filesystem::path shipped_map() { return std::filesystem::path(CATS_SOURCE_DIR) / "scenarios" / "shadow" / "plc-map.toml"; }
+std::filesystem::path shipped_map() {
+  return std::filesystem::path(CATS_SOURCE_DIR) / "scenarios" / "shadow" / "plc-map.toml";
+}
 
 TEST(RegisterMap, ShippedMapReadsAndValuesRoundTripToTheirResolution) {
   const RegisterMap map = load_register_map(shipped_map());
@@ -322,7 +329,8 @@ TEST(RegisterMap, BadMapsAreRefusedWithFileAndLine) {
   // A shadow block over holding-register sensors.
   std::string overlap = replaced("table = \"input\"", "table = \"holding\"");
   overlap.replace(overlap.find("count = 14"), 10, "count = 110");
-  EXPECT_THAT(error_of_map(overlap), ::testing::HasSubstr("shadow: the block [100, 110) overlaps the sensors' holding registers [0, 110)"));
+  EXPECT_THAT(error_of_map(overlap),
+              ::testing::HasSubstr("shadow: the block [100, 110) overlaps the sensors' holding registers [0, 110)"));
 }
 
 }  // namespace

@@ -1,9 +1,8 @@
 // cats shadow against cats plc-sim on loopback (docs/observe.md): both really started, 10 s at
 // 1 ms, a connection outage in the middle; every process stopped by its id.
-#include <gtest/gtest.h>
-
 #include <arpa/inet.h>
 #include <fcntl.h>
+#include <gtest/gtest.h>
 #include <netinet/in.h>
 #include <signal.h>
 #include <spawn.h>
@@ -13,10 +12,9 @@
 
 #include <chrono>
 #include <map>
+#include <nlohmann/json.hpp>
 #include <sstream>
 #include <thread>
-
-#include <nlohmann/json.hpp>
 
 #include "support.hpp"
 
@@ -101,7 +99,8 @@ bool accepts(int port) {
 }
 
 // The named columns of a CSV cats wrote.
-std::map<std::string, std::vector<double>> read_columns(const std::filesystem::path& file, const std::vector<std::string>& names) {
+std::map<std::string, std::vector<double>> read_columns(const std::filesystem::path& file,
+                                                        const std::vector<std::string>& names) {
   std::istringstream in(test::read_text(file));
   std::string line;
   std::getline(in, line);
@@ -142,8 +141,8 @@ TEST(ShadowLive, TenSecondsAtOneMillisecondBesidePlcSimWithAnOutage) {
     up = accepts(port);
   }
   ASSERT_TRUE(up) << test::read_text(dir / "plc.log");
-  Child shadow({CATS_CLI, "shadow", "--scenario", scenario, "--set", "control.sample_period_s=1e-3", "--modbus", endpoint,
-                "--map", map, "--duration-s", "10", "--out", (dir / "shadow").string()},
+  Child shadow({CATS_CLI, "shadow", "--scenario", scenario, "--set", "control.sample_period_s=1e-3", "--modbus",
+                endpoint, "--map", map, "--duration-s", "10", "--out", (dir / "shadow").string()},
                dir / "shadow.log");
   ASSERT_GT(shadow.pid(), 0);
   ASSERT_EQ(shadow.wait_for(std::chrono::seconds(60)), 0) << test::read_text(dir / "shadow.log");
@@ -173,8 +172,8 @@ TEST(ShadowLive, TenSecondsAtOneMillisecondBesidePlcSimWithAnOutage) {
   EXPECT_GE(sj["reconnects"].get<int>(), 1) << shadow_log;
   EXPECT_NE(shadow_log.find("connection lost"), std::string::npos) << shadow_log;
   EXPECT_NE(shadow_log.find("reconnected"), std::string::npos) << shadow_log;
-  const auto rows = read_columns(dir / "shadow" / "shadow.csv",
-                                 {"t_s", "plc_counter", "observer_t_hat_nm", "shadow_t_hat_nm", "u_shadow_v", "load_torque_nm"});
+  const auto rows = read_columns(dir / "shadow" / "shadow.csv", {"t_s", "plc_counter", "observer_t_hat_nm",
+                                                                 "shadow_t_hat_nm", "u_shadow_v", "load_torque_nm"});
   const std::vector<double>& counter = rows.at("plc_counter");
   ASSERT_GT(counter.size(), 2000u) << shadow_log;  // a loaded CI machine misses samples; every one is counted
   EXPECT_EQ(counter.size(), sj["steps"].get<std::size_t>());
@@ -190,11 +189,13 @@ TEST(ShadowLive, TenSecondsAtOneMillisecondBesidePlcSimWithAnOutage) {
   EXPECT_GE(sj["missed_samples"].get<std::uint64_t>(), 250u);  // the 0.3 s outage, at least
 
   // cats observe on the shadow's log gives the shadow's estimates and commands, to the bit.
-  const auto replay = test::run_shell(test::shell_quote(CATS_CLI) + " observe " +
-                                      test::shell_quote((dir / "shadow" / "shadow.csv").string()) + " --scenario " +
-                                      test::shell_quote(scenario) + " --no-figures --out " + test::shell_quote((dir / "obs").string()));
+  const auto replay =
+      test::run_shell(test::shell_quote(CATS_CLI) + " observe " +
+                      test::shell_quote((dir / "shadow" / "shadow.csv").string()) + " --scenario " +
+                      test::shell_quote(scenario) + " --no-figures --out " + test::shell_quote((dir / "obs").string()));
   ASSERT_EQ(replay.status, 0) << replay.out;
-  const auto obs = read_columns(dir / "obs" / "observe.csv", {"t_s", "observer_t_hat_nm", "shadow_t_hat_nm", "u_shadow_v"});
+  const auto obs =
+      read_columns(dir / "obs" / "observe.csv", {"t_s", "observer_t_hat_nm", "shadow_t_hat_nm", "u_shadow_v"});
   for (const char* c : {"t_s", "observer_t_hat_nm", "shadow_t_hat_nm", "u_shadow_v"}) {
     ASSERT_EQ(obs.at(c).size(), rows.at(c).size()) << c;
     for (std::size_t k = 0; k < rows.at(c).size(); ++k) ASSERT_EQ(obs.at(c)[k], rows.at(c)[k]) << c << " at row " << k;

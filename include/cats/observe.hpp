@@ -37,9 +37,9 @@ struct Scenario;
 
 // The virtual torque sensor's gains. Model and bounds are dobapc's (its [dobapc] section).
 struct TorqueObserverParams {
-  double alpha = 2000.0;  // 1/s, eq. (9)
-  double beta1 = 0.0;     // eq. (11); 0: critically damped for the period (critical_beta1)
-  double beta2 = 0.0;     // eq. (11), B̂'s adaptation
+  double alpha = 2000.0;                       // 1/s, eq. (9)
+  double beta1 = 0.0;                          // eq. (11); 0: critically damped for the period (critical_beta1)
+  double beta2 = 0.0;                          // eq. (11), B̂'s adaptation
   double t_min_nm = -1e300, t_max_nm = 1e300;  // eq. (12)
   ReducedParams model;
 };
@@ -75,17 +75,17 @@ class TorqueObserver {
 // One sample of a machine: what its sensors read and what its own controller applied.
 struct MachineSample {
   double t_s = 0.0;
-  Measurement y;       // y.v_mps NaN: not measured (derived from x)
-  double u_v = 0.0;    // the machine controller's command
+  Measurement y;     // y.v_mps NaN: not measured (derived from x)
+  double u_v = 0.0;  // the machine controller's command
 };
 
 // A controller and the virtual torque sensor in shadow: each step() takes a sample, writes one row
 // (shadow_columns()) and advances both memories. Nothing is ever applied. step() allocates nothing.
 class ShadowRunner {
  public:
-  // controller: a registered name; scenario must outlive the runner (its reference). derive_velocity: v is the filtered difference of x
-  // (sampling.hpp, the scenario's sensors.velocity_filter_time_constant_s), as a sampled loop
-  // with velocity_source = "differentiated" does. Throws ScenarioError / std::invalid_argument.
+  // controller: a registered name; scenario must outlive the runner (its reference). derive_velocity: v is the filtered
+  // difference of x (sampling.hpp, the scenario's sensors.velocity_filter_time_constant_s), as a sampled loop with
+  // velocity_source = "differentiated" does. Throws ScenarioError / std::invalid_argument.
   ShadowRunner(const Scenario& scenario, const std::string& controller, double period_s, bool derive_velocity,
                bool with_load);
   [[nodiscard]] std::span<const std::string> columns() const noexcept { return columns_; }

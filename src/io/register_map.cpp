@@ -1,22 +1,24 @@
 #include "cats/io/register_map.hpp"
 
+#include <fmt/format.h>
+#include <fmt/ranges.h>
+
 #include <algorithm>
 #include <array>
 #include <cmath>
 #include <limits>
 
-#include <fmt/format.h>
-#include <fmt/ranges.h>
-
-#include "cats/scenario/scenario.hpp"
 #include "../scenario/input.hpp"
 #include "../scenario/toml.hpp"
+#include "cats/scenario/scenario.hpp"
 
 namespace cats {
 namespace {
 
-constexpr std::array<std::string_view, 7> kSensorFields = {"counter", "x_m", "v_mps", "p1_pa", "p2_pa", "u_v", "load_torque_nm"};
-constexpr std::array<std::string_view, 5> kShadowFields = {"u_shadow_v", "t_hat_nm", "b_hat_n_m_s", "v_hat_mps", "heartbeat"};
+constexpr std::array<std::string_view, 7> kSensorFields = {"counter", "x_m", "v_mps",         "p1_pa",
+                                                           "p2_pa",   "u_v", "load_torque_nm"};
+constexpr std::array<std::string_view, 5> kShadowFields = {"u_shadow_v", "t_hat_nm", "b_hat_n_m_s", "v_hat_mps",
+                                                           "heartbeat"};
 constexpr std::array<std::string_view, 5> kRequiredSensors = {"counter", "x_m", "p1_pa", "p2_pa", "u_v"};
 constexpr int kMaxBlockRegisters = 123;  // the most one "write multiple registers" request carries
 
@@ -25,7 +27,9 @@ struct Reader {
   [[nodiscard]] std::string at(const toml::node* n) const {
     return n != nullptr && n->source().begin.line > 0 ? fmt::format("{}:{}", file, n->source().begin.line) : file;
   }
-  [[noreturn]] void fail(const toml::node* n, const std::string& what) const { throw ScenarioError(fmt::format("{}: {}", at(n), what)); }
+  [[noreturn]] void fail(const toml::node* n, const std::string& what) const {
+    throw ScenarioError(fmt::format("{}: {}", at(n), what));
+  }
   void only(const toml::table& t, std::initializer_list<std::string_view> keys, std::string_view where) const {
     for (const auto& [k, v] : t) {
       if (std::find(keys.begin(), keys.end(), k.str()) == keys.end()) {
@@ -33,14 +37,16 @@ struct Reader {
       }
     }
   }
-  int integer(const toml::table& t, std::string_view key, std::string_view where, int lo, int hi, std::optional<int> def) const {
+  int integer(const toml::table& t, std::string_view key, std::string_view where, int lo, int hi,
+              std::optional<int> def) const {
     const toml::node* n = t.get(key);
     if (n == nullptr) {
       if (def) return *def;
       fail(&t, fmt::format("{}.{}: missing (expected an integer in [{}, {}])", where, key, lo, hi));
     }
     const auto v = n->value<std::int64_t>();
-    if (!n->is_integer() || !v || *v < lo || *v > hi) fail(n, fmt::format("{}.{}: expected an integer in [{}, {}]", where, key, lo, hi));
+    if (!n->is_integer() || !v || *v < lo || *v > hi)
+      fail(n, fmt::format("{}.{}: expected an integer in [{}, {}]", where, key, lo, hi));
     return static_cast<int>(*v);
   }
   std::optional<double> number(const toml::table& t, std::string_view key, std::string_view where) const {
@@ -53,14 +59,17 @@ struct Reader {
   }
   const toml::table& table(const toml::table& t, std::string_view key, std::string_view where) const {
     const toml::node* n = t.get(key);
-    if (n == nullptr || !n->is_table()) fail(n != nullptr ? n : &t, fmt::format("{}: expected a table [{}]", where, key));
+    if (n == nullptr || !n->is_table())
+      fail(n != nullptr ? n : &t, fmt::format("{}: expected a table [{}]", where, key));
     return *n->as_table();
   }
 
-  RegisterBlock block(const toml::table& root, std::string_view name, std::span<const std::string_view> allowed, bool sensors) const {
+  RegisterBlock block(const toml::table& root, std::string_view name, std::span<const std::string_view> allowed,
+                      bool sensors) const {
     const toml::table& t = table(root, name, "map");
-    only(t, sensors ? std::initializer_list<std::string_view>{"table", "start", "count", "fields"}
-                    : std::initializer_list<std::string_view>{"start", "count", "fields"},
+    only(t,
+         sensors ? std::initializer_list<std::string_view>{"table", "start", "count", "fields"}
+                 : std::initializer_list<std::string_view>{"start", "count", "fields"},
          name);
     RegisterBlock b;
     b.start = integer(t, "start", name, 0, 65535, std::nullopt);
@@ -91,7 +100,8 @@ struct Reader {
       for (int r = 0; r < 2; ++r) {
         const auto i = static_cast<std::size_t>(f.address - b.start + r);
         if (used[i] != nullptr) {
-          fail(ft.get("address"), fmt::format("{}: register {} is also the field at {}", where, f.address + r, at(used[i])));
+          fail(ft.get("address"),
+               fmt::format("{}: register {} is also the field at {}", where, f.address + r, at(used[i])));
         }
         used[i] = &v;
       }
@@ -140,21 +150,24 @@ RegisterMap load_register_map(const std::filesystem::path& file) {
   }
   for (std::string_view req : kRequiredSensors) {
     if (map.sensors.find(req) == nullptr) {
-      throw ScenarioError(fmt::format("{}: sensors.fields.{}: missing (required: {})", name, req, fmt::join(kRequiredSensors, ", ")));
+      throw ScenarioError(
+          fmt::format("{}: sensors.fields.{}: missing (required: {})", name, req, fmt::join(kRequiredSensors, ", ")));
     }
   }
   map.shadow = r.block(root, "shadow", kShadowFields, false);
-  if (map.shadow.fields.empty()) throw ScenarioError(fmt::format("{}: shadow.fields: expected at least one field", name));
+  if (map.shadow.fields.empty())
+    throw ScenarioError(fmt::format("{}: shadow.fields: expected at least one field", name));
   if (map.sensor_table == RegisterTable::holding && map.sensors.start < map.shadow.start + map.shadow.count &&
       map.shadow.start < map.sensors.start + map.sensors.count) {
-    throw ScenarioError(fmt::format("{}: shadow: the block [{}, {}) overlaps the sensors' holding registers [{}, {})", name,
-                                    map.shadow.start, map.shadow.start + map.shadow.count, map.sensors.start,
+    throw ScenarioError(fmt::format("{}: shadow: the block [{}, {}) overlaps the sensors' holding registers [{}, {})",
+                                    name, map.shadow.start, map.shadow.start + map.shadow.count, map.sensors.start,
                                     map.sensors.start + map.sensors.count));
   }
   return map;
 }
 
-void encode_field(const RegisterBlock& block, const RegisterField& f, double value, std::span<std::uint16_t> regs) noexcept {
+void encode_field(const RegisterBlock& block, const RegisterField& f, double value,
+                  std::span<std::uint16_t> regs) noexcept {
   const double raw = std::isnan(value) ? 0.0 : std::nearbyint(value / f.scale);
   const double lo = std::numeric_limits<std::int32_t>::min(), hi = std::numeric_limits<std::int32_t>::max();
   const auto v = static_cast<std::int32_t>(std::clamp(raw, lo, hi));
@@ -164,7 +177,8 @@ void encode_field(const RegisterBlock& block, const RegisterField& f, double val
   regs[i + 1] = static_cast<std::uint16_t>(u & 0xFFFFu);
 }
 
-std::int32_t decode_raw(const RegisterBlock& block, const RegisterField& f, std::span<const std::uint16_t> regs) noexcept {
+std::int32_t decode_raw(const RegisterBlock& block, const RegisterField& f,
+                        std::span<const std::uint16_t> regs) noexcept {
   const auto i = static_cast<std::size_t>(f.address - block.start);
   const std::uint32_t u = (static_cast<std::uint32_t>(regs[i]) << 16) | regs[i + 1];
   return static_cast<std::int32_t>(u);

@@ -50,7 +50,8 @@ struct RegisterMap {
 
 // value/scale rounded to the nearest integer, saturated to int32, into regs[address − block.start]
 // (two registers, high word first). NaN is written as 0.
-void encode_field(const RegisterBlock& block, const RegisterField& f, double value, std::span<std::uint16_t> regs) noexcept;
+void encode_field(const RegisterBlock& block, const RegisterField& f, double value,
+                  std::span<std::uint16_t> regs) noexcept;
 [[nodiscard]] double decode_field(const RegisterBlock& block, const RegisterField& f,
                                   std::span<const std::uint16_t> regs) noexcept;
 // The raw int32 of a field (the counter).
