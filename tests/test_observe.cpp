@@ -270,6 +270,31 @@ TEST(ObserveCli, WritesTheReplayAndRefusesABadLogWithExit2) {
   EXPECT_FALSE(std::filesystem::exists(dir / "bad"));
 }
 
+std::filesystem::path shipped_map();
+
+TEST(ShadowCli, RefusesAnotherHostWithoutAllowRemoteAndABadMapWithExit2) {
+  TempDir dir;
+  const std::string cli = test::shell_quote(CATS_CLI);
+  const std::string scenario = test::shell_quote(test::paper_scenario().string());
+  const std::string map = test::shell_quote(shipped_map().string());
+  const auto remote =
+      test::run_shell(cli + " shadow --scenario " + scenario + " --map " + map +
+                      " --modbus 192.0.2.7:502 --duration-s 1 --out " + test::shell_quote((dir / "a").string()));
+  EXPECT_EQ(remote.status, 2) << remote.out;
+  EXPECT_NE(remote.out.find("192.0.2.7 is not on this machine (127.0.0.0/8)"), std::string::npos) << remote.out;
+  const auto listen = test::run_shell(cli + " plc-sim --scenario " + scenario + " --map " + map +
+                                      " --modbus-listen 0.0.0.0:1502 --out " + test::shell_quote((dir / "b").string()));
+  EXPECT_EQ(listen.status, 2) << listen.out;
+  const auto bad = dir.write("bad.toml", "[sensors]\nstart = 0\ncount = 4\n");
+  const auto map_error =
+      test::run_shell(cli + " shadow --scenario " + scenario + " --map " + test::shell_quote(bad.string()) +
+                      " --duration-s 1 --out " + test::shell_quote((dir / "c").string()));
+  EXPECT_EQ(map_error.status, 2) << map_error.out;
+  EXPECT_NE(map_error.out.find("bad.toml:1: [sensors.fields]: missing (expected a table)"), std::string::npos)
+      << map_error.out;
+  for (const char* leaf : {"a", "b", "c"}) EXPECT_FALSE(std::filesystem::exists(dir / leaf)) << leaf;
+}
+
 std::filesystem::path shipped_map() {
   return std::filesystem::path(CATS_SOURCE_DIR) / "scenarios" / "shadow" / "plc-map.toml";
 }

@@ -60,13 +60,14 @@ struct Reader {
   const toml::table& table(const toml::table& t, std::string_view key, std::string_view where) const {
     const toml::node* n = t.get(key);
     if (n == nullptr || !n->is_table())
-      fail(n != nullptr ? n : &t, fmt::format("{}: expected a table [{}]", where, key));
+      fail(n != nullptr ? n : &t, fmt::format("[{}{}{}]: {} (expected a table)", where, where.empty() ? "" : ".", key,
+                                              n == nullptr ? "missing" : "not a table"));
     return *n->as_table();
   }
 
   RegisterBlock block(const toml::table& root, std::string_view name, std::span<const std::string_view> allowed,
                       bool sensors) const {
-    const toml::table& t = table(root, name, "map");
+    const toml::table& t = table(root, name, "");
     only(t,
          sensors ? std::initializer_list<std::string_view>{"table", "start", "count", "fields"}
                  : std::initializer_list<std::string_view>{"start", "count", "fields"},
@@ -143,7 +144,7 @@ RegisterMap load_register_map(const std::filesystem::path& file) {
     map.unit_id = r.integer(*m->as_table(), "unit_id", "modbus", 0, 255, 1);
   }
   map.sensors = r.block(root, "sensors", kSensorFields, true);
-  if (const toml::node* t = r.table(root, "sensors", "map").get("table")) {
+  if (const toml::node* t = r.table(root, "sensors", "").get("table")) {
     const auto s = t->value<std::string>();
     if (!s || (*s != "input" && *s != "holding")) r.fail(t, "sensors.table: expected \"input\" or \"holding\"");
     map.sensor_table = *s == "input" ? RegisterTable::input : RegisterTable::holding;
