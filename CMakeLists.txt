@@ -39,6 +39,9 @@ find_package(Threads REQUIRED)
 find_package(SUNDIALS 6 REQUIRED CONFIG)  # Debian libsundials-dev: CVODE for stiff plants (the rig)
 find_package(PkgConfig REQUIRED)
 pkg_check_modules(NLOPT REQUIRED IMPORTED_TARGET nlopt)  # Debian libnlopt-cxx-dev (nlopt.hpp): cats tune
+# --format mat and h5 (docs/formats.md): Debian libmatio-dev and libhdf5-dev (its serial build).
+pkg_check_modules(MATIO REQUIRED IMPORTED_TARGET matio)
+pkg_check_modules(HDF5 REQUIRED IMPORTED_TARGET hdf5-serial)
 
 function(cats_warnings target)
   target_compile_options(${target} PRIVATE -Wall -Wextra -Wpedantic -Wshadow -Wconversion
@@ -85,7 +88,7 @@ else()
 endif()
 target_link_libraries(cats
   PUBLIC Eigen3::Eigen Boost::headers cats::embedded
-  PRIVATE ${CATS_FMT} nlohmann_json::nlohmann_json Threads::Threads PkgConfig::NLOPT
+  PRIVATE ${CATS_FMT} nlohmann_json::nlohmann_json Threads::Threads PkgConfig::NLOPT PkgConfig::MATIO PkgConfig::HDF5
           SUNDIALS::cvode_${CATS_SUNDIALS_KIND} SUNDIALS::nvecserial_${CATS_SUNDIALS_KIND}
           SUNDIALS::sunlinsoldense_${CATS_SUNDIALS_KIND} SUNDIALS::sunmatrixdense_${CATS_SUNDIALS_KIND})
 if(CATS_SANITIZE OR CATS_SELF_CONTAINED)

@@ -1,4 +1,4 @@
-// cats compare SCENARIO [--controllers A,B] [--out DIR] [--no-figures]
+// cats compare SCENARIO [--controllers A,B] [--out DIR] [--no-figures] [--format csv|mat|h5]
 #include <algorithm>
 #include <cmath>
 #include <iostream>
@@ -20,6 +20,7 @@ namespace {
 struct Options : ScenarioOptions {
   std::string controllers;  // set to the registry's default_compare_controllers() in register_compare
   bool no_figures = false;
+  OutputFormat format = OutputFormat::csv;
 };
 
 // One row of the comparison: a metric (shown in its display unit, plots.hpp), and what section 4
@@ -249,7 +250,7 @@ void cmd_compare(const Options& o) {
   tx.write([&] {
     for (const std::string& c : controllers) {
       if (stop_requested() != 0) break;  // interrupted: start no other run
-      runs.push_back(run_and_write(sc, c, tx.dir() / c, true));
+      runs.push_back(run_and_write(sc, c, tx.dir() / c, true, o.format));
       all_ok = all_ok && runs.back().result.complete;
     }
     text = table(sc, runs, false);
@@ -299,6 +300,7 @@ void register_compare(CLI::App& app) {
                   "Output folder (default results/<scenario name>); replaced as a whole, and only if it is empty "
                   "or a cats result");
   cmd->add_flag("--no-figures", o.no_figures, "Write the runs and the table only: no gnuplot figures");
+  add_format_option(cmd, o.format);
   add_progress_options(cmd);
   cmd->callback([] { guarded([] { cmd_compare(o); }); });
 }

@@ -1,4 +1,4 @@
-// cats run SCENARIO [--controller NAME] [--set KEY=V …] [--perturb KEY=V …] [--out DIR]
+// cats run SCENARIO [--controller NAME] [--set KEY=V …] [--perturb KEY=V …] [--out DIR] [--format csv|mat|h5]
 #include <iostream>
 
 #include <fmt/format.h>
@@ -16,6 +16,7 @@ namespace {
 struct Options : ScenarioOptions {
   std::string controller;
   std::vector<std::string> perturbations;  // --perturb
+  OutputFormat format = OutputFormat::csv;
 };
 
 void cmd_run(const Options& o) {
@@ -27,7 +28,7 @@ void cmd_run(const Options& o) {
   const std::filesystem::path dir = o.out.empty() ? default_out(sc, controller) : std::filesystem::path(o.out);
   OutputTransaction tx = prepare_out_dir(dir, "run");
   RunOutput out;
-  tx.write([&] { out = run_and_write(sc, controller, tx.dir(), false); });
+  tx.write([&] { out = run_and_write(sc, controller, tx.dir(), false, o.format); });
   tx.commit();
   say_if_partial(out, dir);
   const bool ok = out.result.complete;
@@ -45,7 +46,8 @@ void cmd_run(const Options& o) {
 void register_run(CLI::App& app) {
   static Options o;
   CLI::App* cmd = app.add_subcommand(
-      "run", "Simulate one scenario with one controller; write DIR/trajectory.csv and DIR/metrics.json.");
+      "run", "Simulate one scenario with one controller; write DIR/trajectory.csv (.mat, .h5 with --format) and "
+      "DIR/metrics.json.");
   add_scenario_options(cmd, o);
   cmd->add_option("--controller", o.controller,
                   fmt::format("Controller to run, one of {} (default: [control] controller of the scenario)",
@@ -57,6 +59,7 @@ void register_run(CLI::App& app) {
   cmd->add_option("--out", o.out,
                   "Output folder (default: results/<scenario name>/<controller>); replaced as a whole, and only "
                   "if it is empty or a cats result");
+  add_format_option(cmd, o.format);
   add_progress_options(cmd);
   cmd->callback([] { guarded([] { cmd_run(o); }); });
 }

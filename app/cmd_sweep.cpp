@@ -1,6 +1,7 @@
 // cats sweep SCENARIO --set KEY=V1,V2,… [--set …] [--sample KEY=DIST --runs N [--seed S] [--lhs]] [--overlay FILE]
 //            [--controllers A,B] [--seeds N] [--jobs N]
 //            [--metric NAME] [--threshold VALUE] [--out DIR] [--max-runs N] [--allow-failures] [--no-figures]
+//            [--format csv|mat|h5]
 #include <cmath>
 #include <csignal>
 #include <cstdlib>
@@ -13,6 +14,7 @@
 #include <fmt/format.h>
 #include <fmt/ranges.h>
 
+#include "cats/io/csv_writer.hpp"
 #include "cats/io/results.hpp"
 #include "cats/sweep.hpp"
 #include "commands.hpp"
@@ -41,6 +43,7 @@ struct Options {
   std::uint64_t runs = 0;
   std::uint64_t sample_seed = 1;
   bool lhs = false;
+  OutputFormat format = OutputFormat::csv;
 };
 
 
@@ -286,17 +289,24 @@ void cmd_sweep(const Options& o) {
     failed += r.complete ? 0 : 1;
     spec_failed += r.ran && r.spec.pass ? 0 : 1;
   }
-  std::string csv = sweep_csv(spec, rows);
+  const std::vector<TableColumn> table = sweep_table(spec, rows);
+  const std::string table_file = output_file_name("sweep", o.format);
   const int stop = stop_requested();
+  std::string incomplete;
   if (stop != 0) {  // a signal: the runs still going stopped, and those not started ran no further than t = 0
-    csv += fmt::format("# incomplete: interrupted by {}; {} of {} runs complete\n",
-                       stop == SIGINT ? "SIGINT" : stop == SIGTERM ? "SIGTERM" : fmt::format("signal {}", stop),
-                       rows.size() - failed, rows.size());
+    incomplete = fmt::format("interrupted by {}; {} of {} runs complete",
+                             stop == SIGINT ? "SIGINT" : stop == SIGTERM ? "SIGTERM" : fmt::format("signal {}", stop),
+                             rows.size() - failed, rows.size());
   }
   tx.write([&] {
-    write_file(tx.dir() / "sweep.csv", csv);
+    if (o.format == OutputFormat::csv) {
+      write_file(tx.dir() / table_file,
+                 table_csv(table) + (incomplete.empty() ? "" : fmt::format("{} {}\n", kIncompleteMarker, incomplete)));
+    } else {
+      write_table(o.format, tx.dir() / table_file, table, incomplete);
+    }
     if (stop != 0) {
-      std::cerr << "cats: plot not drawn: interrupted; sweep.csv is marked incomplete\n";
+      std::cerr << fmt::format("cats: plot not drawn: interrupted; {} is marked incomplete\n", table_file);
       return;
     }
     const FigureReport plot = spec.monte_carlo.active()
@@ -309,7 +319,7 @@ void cmd_sweep(const Options& o) {
       throw std::runtime_error(fmt::format("plot not drawn, {} is left as it was: {} (--no-figures writes the data "
                                            "without it)", dir.string(), plot.message));
     } else if (plot.status == FigureStatus::no_gnuplot) {
-      std::cerr << fmt::format("cats: warning: plot not drawn: {}; sweep.csv is complete\n", plot.message);
+      std::cerr << fmt::format("cats: warning: plot not drawn: {}; {} is complete\n", plot.message, table_file);
     }
   });
   tx.commit();
@@ -317,12 +327,12 @@ void cmd_sweep(const Options& o) {
                            rows.size(), rows.size() - failed, failed, rows.size() - spec_failed, spec_failed,
                            dir.string());
   if (failed > 0 && !o.allow_failures) {
-    std::cerr << fmt::format("cats: {} of {} runs failed (their errors are in sweep.csv); exit status {} "
-                             "(--allow-failures: 0)\n", failed, rows.size(), kExitDiverged);
+    std::cerr << fmt::format("cats: {} of {} runs failed (their errors are in {}); exit status {} "
+                             "(--allow-failures: 0)\n", failed, rows.size(), table_file, kExitDiverged);
     exit_status() = kExitDiverged;
   } else if (spec_failed > 0 && o.require_pass && stop == 0) {
-    std::cerr << fmt::format("cats: {} of {} runs fail the spec (sweep.csv: spec_violations); exit status {} "
-                             "(--require-pass)\n", spec_failed, rows.size(), kExitSpecFailed);
+    std::cerr << fmt::format("cats: {} of {} runs fail the spec ({}: spec_violations); exit status {} "
+                             "(--require-pass)\n", spec_failed, rows.size(), table_file, kExitSpecFailed);
     exit_status() = kExitSpecFailed;
   }
 }
@@ -374,6 +384,7 @@ void register_sweep(CLI::App& app) {
                 fmt::format("Exit {} when any run fails the scenario's [spec] (docs/spec.md); a run that did not "
                             "complete exits 3 first, unless --allow-failures", kExitSpecFailed));
   cmd->add_flag("--no-figures", o.no_figures, "Write sweep.csv and summary.md only: no gnuplot plot");
+  add_format_option(cmd, o.format);
   add_progress_options(cmd);
   cmd->callback([] { guarded([] { cmd_sweep(o); }); });
 }

@@ -7,6 +7,7 @@
 #include <CLI/CLI.hpp>
 
 #include "cats/io/output.hpp"
+#include "cats/io/trajectory_file.hpp"
 #include "cats/run.hpp"
 #include "cats/scenario/scenario.hpp"
 
@@ -74,11 +75,15 @@ void add_progress_options(CLI::App* cmd);
 // parent cannot be made. Call it before any work.
 [[nodiscard]] OutputTransaction prepare_out_dir(const std::filesystem::path& dir, std::string_view kind);
 
-// Runs one controller with progress on stderr, its rows streamed into dir/trajectory.csv, then
-// dir/metrics.json, and says on stderr when the run stopped early (its files are then marked
+// Runs one controller with progress on stderr, its rows streamed into dir/trajectory.<format>,
+// then dir/metrics.json, and says on stderr when the run stopped early (its files are then marked
 // incomplete). keep_trajectory: also keep the rows in memory (compare's figures).
 [[nodiscard]] RunOutput run_and_write(const Scenario& sc, const std::string& controller,
-                                      const std::filesystem::path& dir, bool keep_trajectory);
+                                      const std::filesystem::path& dir, bool keep_trajectory,
+                                      OutputFormat format = OutputFormat::csv);
+
+// --format csv|mat|h5 (docs/formats.md).
+void add_format_option(CLI::App* cmd, OutputFormat& format);
 
 // "cats: partial results (to t = … s) in DIR, marked incomplete" when out did not complete.
 void say_if_partial(const RunOutput& out, const std::filesystem::path& dir);

@@ -4,6 +4,7 @@
 #include <csignal>
 #include <fstream>
 #include <iostream>
+#include <map>
 
 #include <fmt/format.h>
 #include <fmt/ranges.h>
@@ -121,6 +122,15 @@ void add_progress_options(CLI::App* cmd) {
           "SECONDS>=0"));
 }
 
+void add_format_option(CLI::App* cmd, OutputFormat& format) {
+  std::map<std::string, OutputFormat> choices;
+  for (const auto& [name, value] : output_format_names()) choices.emplace(name, value);
+  cmd->add_option("--format", format,
+                  "File format of the trajectory (and of a sweep's table): csv (default), mat (MATLAB v5: MATLAB, "
+                  "Octave, scipy.io.loadmat) or h5 (HDF5: h5py, MATLAB); metrics.json in every case (docs/formats.md)")
+      ->transform(CLI::CheckedTransformer(choices, CLI::ignore_case));
+}
+
 OutputTransaction prepare_out_dir(const std::filesystem::path& dir, std::string_view kind) {
   try {
     return OutputTransaction(dir, kind);
@@ -132,11 +142,11 @@ OutputTransaction prepare_out_dir(const std::filesystem::path& dir, std::string_
 }
 
 RunOutput run_and_write(const Scenario& sc, const std::string& controller, const std::filesystem::path& dir,
-                        bool keep_trajectory) {
+                        bool keep_trajectory, OutputFormat format) {
   RunOutput out;
   {
     Progress bar(fmt::format("{} {}", sc.name, controller), sc.sim.duration_s, "s", "t=");
-    out = run_into(dir, sc, controller, RunOptions{keep_trajectory, nullptr, [&bar](double f) { bar(f); }});
+    out = run_into(dir, sc, controller, RunOptions{keep_trajectory, nullptr, [&bar](double f) { bar(f); }}, format);
   }
   if (!out.result.complete) {
     std::cerr << fmt::format("cats: {} on {}: {}\n", controller, sc.file.string(), out.result.error);

@@ -16,7 +16,8 @@ PACKAGES=(build-essential cmake pkg-config
           libgtest-dev libgmock-dev libbenchmark-dev gnuplot-nox libsundials-dev libnlopt-cxx-dev
           clang libclang-rt-14-dev libminizip-dev libxml2-dev
           python3-numpy python3-scipy linux-perf valgrind time gcc-arm-none-eabi
-          pybind11-dev python3-dev python3-pandas python3-pytest python3-matplotlib)
+          pybind11-dev python3-dev python3-pandas python3-pytest python3-matplotlib
+          libmatio-dev libhdf5-dev python3-h5py)
 
 missing=()
 for p in "${PACKAGES[@]}"; do

@@ -297,7 +297,7 @@ std::vector<SweepRow> run_sweep(const SweepSpec& spec, unsigned jobs, const Swee
   return rows;
 }
 
-std::string sweep_csv(const SweepSpec& spec, const std::vector<SweepRow>& rows) {
+std::vector<TableColumn> sweep_table(const SweepSpec& spec, const std::vector<SweepRow>& rows) {
   // The metric columns: the union over the controllers, in first-seen order.
   std::vector<std::string> metrics;
   const Scenario base = load_scenario(spec.scenario, {}, spec.overlays);
@@ -306,37 +306,65 @@ std::string sweep_csv(const SweepSpec& spec, const std::vector<SweepRow>& rows) 
       if (std::find(metrics.begin(), metrics.end(), name) == metrics.end()) metrics.push_back(std::move(name));
     }
   }
-  std::string text;
-  for (const auto& axis : spec.axes) text += axis.key + ",";
-  if (spec.monte_carlo.active()) text += "draw,";
-  for (const auto& s : spec.monte_carlo.keys) text += s.key + ",";
-  text += "seed,controller,complete,error,end_time_s,integrator_steps";
-  for (const auto& m : metrics) text += "," + m;
-  text += ",spec_pass,spec_violation,spec_violations,wall_time_s\n";
+  std::vector<TableColumn> cols;
+  // A metric's or a time's unit is its name's suffix (columns.hpp); a swept or drawn key's is left
+  // empty (kp_v_per_m ends in _m but is V/m: `cats list` has each key's unit).
+  const auto column = [&cols](std::string name, bool numeric, bool unit_from_name = false) {
+    const std::string unit(unit_from_name ? column_unit(name) : std::string_view());
+    cols.push_back({std::move(name), numeric, unit, {}, {}, {}});
+    return cols.size() - 1;
+  };
+  const std::size_t first_axis = cols.size();
+  for (const auto& axis : spec.axes) (void)column(axis.key, false);
+  const std::size_t draw = spec.monte_carlo.active() ? column("draw", true) : 0;
+  const std::size_t first_drawn = cols.size();
+  for (const auto& s : spec.monte_carlo.keys) (void)column(s.key, true);
+  const std::size_t seed = column("seed", true), controller = column("controller", false),
+                    complete = column("complete", true), error = column("error", false),
+                    end_time = column("end_time_s", true, true), steps = column("integrator_steps", true);
+  const std::size_t first_metric = cols.size();
+  for (const auto& m : metrics) (void)column(m, true, true);
+  const std::size_t spec_pass = column("spec_pass", true), spec_violation = column("spec_violation", true),
+                    spec_violations = column("spec_violations", false), wall_time = column("wall_time_s", true, true);
+  constexpr double kNone = std::numeric_limits<double>::quiet_NaN();
+  const auto boolean = [](bool b) { return std::string(b ? "true" : "false"); };
   for (const SweepRow& row : rows) {
-    for (const auto& v : row.values) text += (v.empty() ? std::string() : csv_quote(v)) + ",";
-    if (spec.monte_carlo.active()) text += fmt::format("{},", row.draw);
-    for (const double v : row.drawn) text += std::isnan(v) ? std::string(",") : fmt::format("{},", v);
-    text += fmt::format("{},{},{},{},", row.seed, row.controller, row.complete ? "true" : "false", csv_quote(row.error));
-    if (row.ran) {
-      text += fmt::format("{},{}", row.end_time_s, row.steps);
-    } else {
-      text += ",";
+    for (std::size_t a = 0; a < row.values.size(); ++a) {
+      const std::string& v = row.values[a];
+      add_text(cols[first_axis + a], v, v.empty() ? std::string() : csv_quote(v));
     }
-    for (const auto& m : metrics) {
-      text += ',';
-      const auto it = std::find_if(row.metrics.begin(), row.metrics.end(), [&](const auto& kv) { return kv.first == m; });
-      if (it != row.metrics.end()) text += fmt::format("{}", it->second);
+    if (spec.monte_carlo.active()) add_number(cols[draw], static_cast<double>(row.draw), fmt::format("{}", row.draw));
+    for (std::size_t k = 0; k < row.drawn.size(); ++k) {
+      const double v = row.drawn[k];
+      add_number(cols[first_drawn + k], v, std::isnan(v) ? std::string() : fmt::format("{}", v));
     }
-    if (row.ran) {
-      text += fmt::format(",{},{},{}", row.spec.pass ? "true" : "false", row.spec.violation,
-                          csv_quote(violated_keys(row.spec, ";")));
-    } else {
-      text += ",,,";
+    add_number(cols[seed], static_cast<double>(row.seed), fmt::format("{}", row.seed));
+    add_text(cols[controller], row.controller, row.controller);
+    add_number(cols[complete], row.complete ? 1.0 : 0.0, boolean(row.complete));
+    add_text(cols[error], row.error, csv_quote(row.error));
+    add_number(cols[end_time], row.ran ? row.end_time_s : kNone, row.ran ? fmt::format("{}", row.end_time_s) : "");
+    add_number(cols[steps], row.ran ? static_cast<double>(row.steps) : kNone, row.ran ? fmt::format("{}", row.steps) : "");
+    for (std::size_t m = 0; m < metrics.size(); ++m) {
+      const auto it = std::find_if(row.metrics.begin(), row.metrics.end(),
+                                   [&](const auto& kv) { return kv.first == metrics[m]; });
+      if (it != row.metrics.end()) {
+        add_number(cols[first_metric + m], it->second, fmt::format("{}", it->second));
+      } else {
+        add_number(cols[first_metric + m], kNone, "");
+      }
     }
-    text += row.ran ? fmt::format(",{}\n", row.wall_time_s) : ",\n";
+    const std::string violated = row.ran ? violated_keys(row.spec, ";") : std::string();
+    add_number(cols[spec_pass], row.ran ? (row.spec.pass ? 1.0 : 0.0) : kNone, row.ran ? boolean(row.spec.pass) : "");
+    add_number(cols[spec_violation], row.ran ? row.spec.violation : kNone,
+               row.ran ? fmt::format("{}", row.spec.violation) : "");
+    add_text(cols[spec_violations], violated, row.ran ? csv_quote(violated) : "");
+    add_number(cols[wall_time], row.ran ? row.wall_time_s : kNone, row.ran ? fmt::format("{}", row.wall_time_s) : "");
   }
-  return text;
+  return cols;
+}
+
+std::string sweep_csv(const SweepSpec& spec, const std::vector<SweepRow>& rows) {
+  return table_csv(sweep_table(spec, rows));
 }
 
 }  // namespace cats

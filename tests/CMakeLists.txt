@@ -38,6 +38,9 @@ foreach(src ${CATS_TEST_SOURCES})
       target_compile_definitions(${name} PRIVATE CATS_FMU_SELF_CONTAINED=1)
     endif()
   endif()
+  if(name STREQUAL "test_formats")
+    target_link_libraries(${name} PRIVATE PkgConfig::MATIO PkgConfig::HDF5)  # reads the files back
+  endif()
   if(name STREQUAL "test_stream")
     target_link_libraries(${name} PRIVATE fmt::fmt)  # fmt's runtime "{}" as the reference text
   endif()

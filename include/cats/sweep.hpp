@@ -20,6 +20,7 @@
 #include <string_view>
 #include <vector>
 
+#include "cats/io/table_file.hpp"
 #include "cats/montecarlo.hpp"
 #include "cats/run.hpp"
 
@@ -97,6 +98,10 @@ using SweepProgressFn = std::function<void(std::size_t done, std::size_t total)>
 // metric (the union over the sweep's controllers; empty where a run has none), spec_pass,
 // spec_violation, spec_violations (the violated keys, ';'-separated; docs/spec.md), wall_time_s last.
 [[nodiscard]] std::string sweep_csv(const SweepSpec& spec, const std::vector<SweepRow>& rows);
+// The same table as columns, for sweep.mat and sweep.h5 (write_table, docs/formats.md): complete
+// and spec_pass as 1 or 0, NaN for an empty cell (a run that did not run, a metric it has not);
+// the swept values, controller, error and spec_violations as text.
+[[nodiscard]] std::vector<TableColumn> sweep_table(const SweepSpec& spec, const std::vector<SweepRow>& rows);
 
 // A CSV field: text in double quotes, a quote doubled, a line break turned into a space.
 [[nodiscard]] std::string csv_quote(const std::string& text);

@@ -76,11 +76,12 @@ void create_folder(const std::filesystem::path& dir) {
 }  // namespace
 
 RunOutput run_into(const std::filesystem::path& dir, const Scenario& scenario, const std::string& controller,
-                   RunOptions options) {
+                   RunOptions options, OutputFormat format) {
   create_folder(dir);
-  CsvTrajectoryWriter csv(dir / "trajectory.csv");
-  options.sink = &csv;
+  const std::unique_ptr<TrajectoryFile> file = open_trajectory_file(format, dir / output_file_name("trajectory", format));
+  options.sink = file.get();
   RunOutput out = run_scenario(scenario, controller, options);
+  file->add_metrics(out.metrics);
   write_file(dir / "metrics.json", metrics_json(scenario, out));
   return out;
 }

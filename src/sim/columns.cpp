@@ -1,5 +1,7 @@
 #include "cats/sim/columns.hpp"
 
+#include <utility>
+
 #include "cats/control/controller.hpp"
 
 namespace cats {
@@ -9,6 +11,19 @@ std::vector<std::string> trajectory_columns(const Controller& controller) {
   for (const std::string_view name : controller.state_names()) columns.emplace_back(name);
   for (const std::string_view name : controller.signal_names()) columns.emplace_back(name);
   return columns;
+}
+
+std::string_view column_unit(std::string_view name) noexcept {
+  if (name == "faults_active" || name == "safety_tripped") return "1";
+  // Longest suffix first: "_n_m_s" before "_m_s" before "_s".
+  static constexpr std::pair<std::string_view, std::string_view> kSuffixes[] = {
+      {"_n_m_s", "N*m*s"}, {"_m_s", "m*s"}, {"_mps3", "m/s^3"}, {"_mps2", "m/s^2"}, {"_mps", "m/s"},
+      {"_nm", "N*m"},      {"_pa", "Pa"},   {"_s", "s"},         {"_m", "m"},         {"_v", "V"},
+  };
+  for (const auto& [suffix, unit] : kSuffixes) {
+    if (name.size() > suffix.size() && name.ends_with(suffix)) return unit;
+  }
+  return {};
 }
 
 std::span<const ColumnRename> column_renames() noexcept {

@@ -3,7 +3,7 @@
 // header, one line per output instant, and for a run that did not finish a last line
 // "# incomplete: <why>" (kIncompleteMarker). Values are written as the shortest text that reads
 // back to the same double (fmt's "{}", compiled): reruns are bit-identical.
-// Other file formats (MAT, HDF5) are further RowSinks beside this one.
+// The other formats (MAT, HDF5) are TrajectoryFiles beside this one (cats/io/trajectory_file.hpp).
 #include <filesystem>
 #include <span>
 #include <string>
@@ -11,7 +11,7 @@
 #include <vector>
 
 #include "cats/io/output.hpp"
-#include "cats/sim/sink.hpp"
+#include "cats/io/trajectory_file.hpp"
 
 namespace cats {
 
@@ -26,7 +26,7 @@ inline constexpr std::size_t kMaxShortestChars = 32;
 // kMaxShortestChars of room.
 char* format_shortest(double v, char* out) noexcept;
 
-class CsvTrajectoryWriter final : public RowSink {
+class CsvTrajectoryWriter final : public TrajectoryFile {
  public:
   // Creates (truncates) file; throws OutputError. Meant for a file inside an OutputTransaction's
   // folder: a failed run leaves a partial file that the uncommitted transaction removes.
@@ -37,6 +37,8 @@ class CsvTrajectoryWriter final : public RowSink {
   void row(std::span<const double> values) noexcept override;
   // The incomplete marker if the run did not finish; flush, fsync, close. Throws OutputError.
   void end(const RunEnd& how) override;
+  // The metrics stay in metrics.json only.
+  void add_metrics(const Metrics& /*metrics*/) override {}
 
  private:
   FileWriter out_;

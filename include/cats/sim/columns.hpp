@@ -33,6 +33,13 @@ inline constexpr std::size_t kBaseColumns = kBaseColumnNames.size();
 // Base columns, then controller.state_names(), then controller.signal_names().
 [[nodiscard]] std::vector<std::string> trajectory_columns(const Controller& controller);
 
+// The SI unit of a column, from its name's suffix (docs/columns.md), in ASCII for file formats
+// that keep it beside the values (docs/formats.md): "_s" s, "_m" m, "_mps" m/s, "_mps2" m/s^2,
+// "_mps3" m/s^3, "_pa" Pa, "_v" V, "_nm" N*m, "_m_s" m*s, "_n_m_s" N*m*s; "1" for the
+// dimensionless codes faults_active and safety_tripped; empty for a name with no known suffix
+// (a library user's own column).
+[[nodiscard]] std::string_view column_unit(std::string_view name) noexcept;
+
 // A column renamed since an earlier release, and who logs it (docs/columns.md lists them).
 struct ColumnRename {
   std::string_view before;
