@@ -310,8 +310,8 @@ std::vector<TableColumn> sweep_table(const SweepSpec& spec, const std::vector<Sw
   // A metric's or a time's unit is its name's suffix (columns.hpp); a swept or drawn key's is left
   // empty (kp_v_per_m ends in _m but is V/m: `cats list` has each key's unit).
   const auto column = [&cols](std::string name, bool numeric, bool unit_from_name = false) {
-    const std::string unit(unit_from_name ? column_unit(name) : std::string_view());
-    cols.push_back({std::move(name), numeric, unit, {}, {}, {}});
+    std::string unit = unit_from_name ? column_unit(name) : std::string();
+    cols.push_back({std::move(name), numeric, std::move(unit), {}, {}, {}});
     return cols.size() - 1;
   };
   const std::size_t first_axis = cols.size();

@@ -48,6 +48,21 @@ foreach(src ${CATS_TEST_SOURCES})
   gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 600)
 endforeach()
 
+# --format mat and h5 read by scipy.io.loadmat and h5py against the CSV of the same run, and a
+# 10^6-row MAT file written in bounded memory (docs/formats.md; about 3 s). The memory check
+# (--long) is left out of the sanitizer build, whose shadow memory and quarantine are no measure.
+if(TARGET cats_cli)
+  if(CATS_SANITIZE)
+    set(CATS_FORMATS_LONG)
+  else()
+    set(CATS_FORMATS_LONG --long 1000)
+  endif()
+  add_test(NAME formats_python
+    COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/formats/check_formats.py $<TARGET_FILE:cats_cli>
+            ${PROJECT_SOURCE_DIR}/scenarios ${CMAKE_CURRENT_BINARY_DIR}/formats_work ${CATS_FORMATS_LONG})
+  set_tests_properties(formats_python PROPERTIES TIMEOUT 600)
+endif()
+
 # cats_embedded builds freestanding (no hosted library, C99 and C++ with -fno-exceptions
 # -fno-rtti) for x86-64, and for Cortex-M4F/R5 when Debian's gcc-arm-none-eabi is installed
 # (skipped, exit 77, when it is not).

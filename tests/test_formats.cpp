@@ -86,6 +86,10 @@ TEST(ColumnUnit, EveryColumnOfEveryControllerHasItsSiUnit) {
   EXPECT_EQ(column_unit("safety_tripped"), "1");
   EXPECT_EQ(column_unit("my_signal"), "");
   EXPECT_EQ(column_unit("_m"), "");  // a suffix alone names nothing
+  EXPECT_EQ(column_unit("max_abs_s_mps_after_0p3s"), "m/s");  // metrics
+  EXPECT_EQ(column_unit("max_abs_error_after_0p3s_m"), "m");
+  EXPECT_EQ(column_unit("u_variation_v_per_s"), "V/s");
+  EXPECT_EQ(column_unit("saturated_fraction"), "");
   const Scenario sc = load_scenario(test::paper_scenario());
   for (const std::string& c : {std::string("pid"), std::string("dobapc"), std::string("adrc")}) {
     for (const std::string& name : trajectory_columns(*make_controller(sc, c))) {

@@ -34,10 +34,11 @@ matvar_t* char_var(const char* name, std::string_view text) {
 }
 
 // Writes var (zlib) and frees it; throws OutputError naming what failed.
-void write_var(mat_t* mat, matvar_t* var, const std::filesystem::path& file, std::string_view what) {
+void write_var(mat_t* mat, matvar_t* var, const std::filesystem::path& file, std::string_view what,
+               matio_compression compression = MAT_COMPRESSION_NONE) {
   if (var == nullptr) throw OutputError(file, fmt::format("cannot make the MAT variable {}", what), ENOMEM);
   errno = 0;
-  const int rc = Mat_VarWrite(mat, var, MAT_COMPRESSION_ZLIB);
+  const int rc = Mat_VarWrite(mat, var, compression);
   const int e = errno;
   Mat_VarFree(var);
   if (rc != 0) throw OutputError(file, fmt::format("cannot write the MAT variable {}", what), e != 0 ? e : EIO);

@@ -13,7 +13,14 @@ std::vector<std::string> trajectory_columns(const Controller& controller) {
   return columns;
 }
 
-std::string_view column_unit(std::string_view name) noexcept {
+std::string column_unit(std::string_view name) {
+  // A metric of a column after the settling time is in the column's unit (metrics.hpp).
+  if (name.ends_with("_after_0p3s")) name.remove_suffix(std::string_view("_after_0p3s").size());
+  // A rate: the unit of what changes, per second.
+  if (name.ends_with("_per_s")) {
+    const std::string unit = column_unit(name.substr(0, name.size() - std::string_view("_per_s").size()));
+    return unit.empty() ? std::string() : unit + "/s";
+  }
   if (name == "faults_active" || name == "safety_tripped") return "1";
   // Longest suffix first: "_n_m_s" before "_m_s" before "_s".
   static constexpr std::pair<std::string_view, std::string_view> kSuffixes[] = {
@@ -21,7 +28,7 @@ std::string_view column_unit(std::string_view name) noexcept {
       {"_nm", "N*m"},      {"_pa", "Pa"},   {"_s", "s"},         {"_m", "m"},         {"_v", "V"},
   };
   for (const auto& [suffix, unit] : kSuffixes) {
-    if (name.size() > suffix.size() && name.ends_with(suffix)) return unit;
+    if (name.size() > suffix.size() && name.ends_with(suffix)) return std::string(unit);
   }
   return {};
 }

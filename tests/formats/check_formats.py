@@ -101,8 +101,13 @@ def check_h5(h5_path, header, cols, incomplete, metrics_json=None):
     with h5py.File(h5_path, "r") as f:
         names = [str(c) for c in f.attrs["columns"]]
         check(names == header, f"{h5_path}: columns {names} != CSV header {header}")
-        datasets = [k for k in f.keys() if isinstance(f[k], h5py.Dataset)]
-        check(datasets == header, f"{h5_path}: datasets in the order {datasets}")
+        # h5py 3.7 lists a group's members by name; the order is the attribute's (and the file's
+        # creation order, for tools that read it).
+        datasets = sorted(k for k in f.keys() if isinstance(f[k], h5py.Dataset))
+        check(datasets == sorted(header), f"{h5_path}: datasets {datasets}")
+        order = []
+        f.id.links.iterate(lambda name: order.append(name.decode()), idx_type=h5py.h5.INDEX_CRT_ORDER)
+        check([n for n in order if n in header] == header, f"{h5_path}: creation order {order}")
         for h in header:
             d = f[h]
             check(bits_equal(d[()], cols[h]), f"{h5_path}: {h} differs from the CSV")

@@ -37,8 +37,9 @@ inline constexpr std::size_t kBaseColumns = kBaseColumnNames.size();
 // that keep it beside the values (docs/formats.md): "_s" s, "_m" m, "_mps" m/s, "_mps2" m/s^2,
 // "_mps3" m/s^3, "_pa" Pa, "_v" V, "_nm" N*m, "_m_s" m*s, "_n_m_s" N*m*s; "1" for the
 // dimensionless codes faults_active and safety_tripped; empty for a name with no known suffix
-// (a library user's own column).
-[[nodiscard]] std::string_view column_unit(std::string_view name) noexcept;
+// (a library user's own column). Metric names too: "<x>_per_s" is x's unit per second
+// (u_variation_v_per_s: V/s), and "<x>_after_0p3s" is x's (max_abs_s_mps_after_0p3s: m/s).
+[[nodiscard]] std::string column_unit(std::string_view name);
 
 // A column renamed since an earlier release, and who logs it (docs/columns.md lists them).
 struct ColumnRename {
