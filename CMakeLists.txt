@@ -88,9 +88,24 @@ else()
 endif()
 target_link_libraries(cats
   PUBLIC Eigen3::Eigen Boost::headers cats::embedded
-  PRIVATE ${CATS_FMT} nlohmann_json::nlohmann_json Threads::Threads PkgConfig::NLOPT PkgConfig::MATIO PkgConfig::HDF5
+  PRIVATE ${CATS_FMT} nlohmann_json::nlohmann_json Threads::Threads PkgConfig::NLOPT
           SUNDIALS::cvode_${CATS_SUNDIALS_KIND} SUNDIALS::nvecserial_${CATS_SUNDIALS_KIND}
           SUNDIALS::sunlinsoldense_${CATS_SUNDIALS_KIND} SUNDIALS::sunmatrixdense_${CATS_SUNDIALS_KIND})
+if(CATS_SELF_CONTAINED)
+  # matio and HDF5 (--format mat, h5) linked statically, with szip and zlib: Debian's shared libhdf5
+  # loads libcurl, OpenSSL, Kerberos and 30 more libraries, which took `cats --version` from 1.2 to
+  # 5.6 ms (docs/formats.md); the static archive's objects need none of them.
+  find_library(CATS_MATIO_STATIC NAMES libmatio.a REQUIRED)
+  find_library(CATS_HDF5_STATIC NAMES libhdf5.a PATHS ${HDF5_LIBRARY_DIRS} NO_DEFAULT_PATH REQUIRED)
+  find_library(CATS_SZ_STATIC NAMES libsz.a REQUIRED)
+  find_library(CATS_AEC_STATIC NAMES libaec.a REQUIRED)
+  find_library(CATS_Z_STATIC NAMES libz.a REQUIRED)
+  target_include_directories(cats SYSTEM PRIVATE ${MATIO_INCLUDE_DIRS} ${HDF5_INCLUDE_DIRS})
+  target_link_libraries(cats PRIVATE ${CATS_MATIO_STATIC} ${CATS_HDF5_STATIC} ${CATS_SZ_STATIC} ${CATS_AEC_STATIC}
+                        ${CATS_Z_STATIC} ${CMAKE_DL_LIBS})
+else()
+  target_link_libraries(cats PRIVATE PkgConfig::MATIO PkgConfig::HDF5)
+endif()
 if(CATS_SANITIZE OR CATS_SELF_CONTAINED)
   # Debian's toml++ is a shared library built without sanitizers: compile the parser into cats
   # (its header-only mode) so that ASan, UBSan and the fuzzer's coverage see it too, and so that

@@ -39,7 +39,12 @@ foreach(src ${CATS_TEST_SOURCES})
     endif()
   endif()
   if(name STREQUAL "test_formats")
-    target_link_libraries(${name} PRIVATE PkgConfig::MATIO PkgConfig::HDF5)  # reads the files back
+    # Reads the files back with matio and libhdf5: the static ones cats carries when self-contained.
+    if(CATS_SELF_CONTAINED)
+      target_include_directories(${name} SYSTEM PRIVATE ${MATIO_INCLUDE_DIRS} ${HDF5_INCLUDE_DIRS})
+    else()
+      target_link_libraries(${name} PRIVATE PkgConfig::MATIO PkgConfig::HDF5)
+    endif()
   endif()
   if(name STREQUAL "test_stream")
     target_link_libraries(${name} PRIVATE fmt::fmt)  # fmt's runtime "{}" as the reference text
