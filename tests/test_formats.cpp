@@ -85,7 +85,7 @@ TEST(ColumnUnit, EveryColumnOfEveryControllerHasItsSiUnit) {
   EXPECT_EQ(column_unit("faults_active"), "1");
   EXPECT_EQ(column_unit("safety_tripped"), "1");
   EXPECT_EQ(column_unit("my_signal"), "");
-  EXPECT_EQ(column_unit("_m"), "");  // a suffix alone names nothing
+  EXPECT_EQ(column_unit("_m"), "");                           // a suffix alone names nothing
   EXPECT_EQ(column_unit("max_abs_s_mps_after_0p3s"), "m/s");  // metrics
   EXPECT_EQ(column_unit("max_abs_error_after_0p3s_m"), "m");
   EXPECT_EQ(column_unit("u_variation_v_per_s"), "V/s");

@@ -74,7 +74,8 @@ void string_attribute(hid_t where, const char* name, std::string_view text, cons
   const Id attr(H5Acreate2(where, name, type.get(), space.get(), H5P_DEFAULT, H5P_DEFAULT), H5Aclose);
   const std::string value(text);
   const char* p = value.c_str();
-  if (!attr.ok() || H5Awrite(attr.get(), type.get(), &p) < 0) fail(file, fmt::format("cannot write attribute {}", name));
+  if (!attr.ok() || H5Awrite(attr.get(), type.get(), &p) < 0)
+    fail(file, fmt::format("cannot write attribute {}", name));
 }
 
 // Object creation properties without times (which would make every file differ).
@@ -150,7 +151,8 @@ void H5TrajectoryWriter::begin(std::span<const std::string> columns, std::size_t
   H5Pset_deflate(dcpl.get(), 6);
   for (const std::string& name : columns) {
     errno = 0;
-    const hid_t d = H5Dcreate2(file_id_, name.c_str(), H5T_IEEE_F64LE, space.get(), H5P_DEFAULT, dcpl.get(), H5P_DEFAULT);
+    const hid_t d =
+        H5Dcreate2(file_id_, name.c_str(), H5T_IEEE_F64LE, space.get(), H5P_DEFAULT, dcpl.get(), H5P_DEFAULT);
     if (d < 0) fail(file_, fmt::format("cannot create dataset {}", name));
     datasets_.push_back(d);
     string_attribute(d, "unit", column_unit(name), file_);
@@ -218,17 +220,18 @@ void H5TrajectoryWriter::add_metrics(const Metrics& metrics) {
   Id file(H5Fopen(file_.c_str(), H5F_ACC_RDWR, H5P_DEFAULT), H5Fclose);
   if (!file.ok()) fail(file_, "cannot open to add the metrics");
   {
-  const Id gcpl = untimed(H5P_GROUP_CREATE);
-  H5Pset_attr_creation_order(gcpl.get(), H5P_CRT_ORDER_TRACKED | H5P_CRT_ORDER_INDEXED);
-  const Id group(H5Gcreate2(file.get(), "metrics", H5P_DEFAULT, gcpl.get(), H5P_DEFAULT), H5Gclose);
-  if (!group.ok()) fail(file_, "cannot create group metrics");
-  const Id scalar(H5Screate(H5S_SCALAR), H5Sclose);
-  for (const auto& [name, value] : metrics) {
-    const Id attr(H5Acreate2(group.get(), name.c_str(), H5T_IEEE_F64LE, scalar.get(), H5P_DEFAULT, H5P_DEFAULT), H5Aclose);
-    if (!attr.ok() || H5Awrite(attr.get(), H5T_NATIVE_DOUBLE, &value) < 0) {
-      fail(file_, fmt::format("cannot write metric {}", name));
+    const Id gcpl = untimed(H5P_GROUP_CREATE);
+    H5Pset_attr_creation_order(gcpl.get(), H5P_CRT_ORDER_TRACKED | H5P_CRT_ORDER_INDEXED);
+    const Id group(H5Gcreate2(file.get(), "metrics", H5P_DEFAULT, gcpl.get(), H5P_DEFAULT), H5Gclose);
+    if (!group.ok()) fail(file_, "cannot create group metrics");
+    const Id scalar(H5Screate(H5S_SCALAR), H5Sclose);
+    for (const auto& [name, value] : metrics) {
+      const Id attr(H5Acreate2(group.get(), name.c_str(), H5T_IEEE_F64LE, scalar.get(), H5P_DEFAULT, H5P_DEFAULT),
+                    H5Aclose);
+      if (!attr.ok() || H5Awrite(attr.get(), H5T_NATIVE_DOUBLE, &value) < 0) {
+        fail(file_, fmt::format("cannot write metric {}", name));
+      }
     }
-  }
   }
   errno = 0;
   if (H5Fclose(file.release()) < 0) fail(file_, "close failed");

@@ -65,8 +65,10 @@ void check_layout(const std::filesystem::path& file, std::size_t variables) {
   }
   ::close(fd);
   if (size < 128 || at != size || found != variables) {
-    throw OutputError(file, fmt::format("write failed: {} bytes hold {} of the {} variables written (a full disk? "
-                                        "matio does not report failed writes)", size, found, variables),
+    throw OutputError(file,
+                      fmt::format("write failed: {} bytes hold {} of the {} variables written (a full disk? "
+                                  "matio does not report failed writes)",
+                                  size, found, variables),
                       stat_ok ? ENOSPC : EIO);
   }
 }
@@ -80,7 +82,6 @@ void close_mat(void*& mat, const std::filesystem::path& file, std::size_t variab
   if (rc != 0) throw OutputError(file, "close failed", e != 0 ? e : EIO);
   check_layout(file, variables);
 }
-
 
 // columns (a 1×n cell of char: the names as the CSV has them) and units (a struct, one char
 // field per variable, under its MAT name).
@@ -116,8 +117,10 @@ void write_incomplete(mat_t* mat, std::string_view why, const std::filesystem::p
 void check_names(const std::vector<std::string>& columns, const std::filesystem::path& file) {
   for (const std::string& c : columns) {
     if (!is_matlab_name(c) || c == "columns" || c == "units" || c == "metrics" || c == "incomplete") {
-      throw OutputError(file, fmt::format("column '{}' cannot be a MAT variable (a letter, then letters, digits or "
-                                          "'_', at most 63, and not columns, units, metrics or incomplete)", c),
+      throw OutputError(file,
+                        fmt::format("column '{}' cannot be a MAT variable (a letter, then letters, digits or "
+                                    "'_', at most 63, and not columns, units, metrics or incomplete)",
+                                    c),
                         EINVAL);
     }
   }
@@ -199,8 +202,9 @@ void MatTrajectoryWriter::end(const RunEnd& how) {
   spill();
   if (deferred_errno_ != 0) throw OutputError(file_.string() + ".columns.tmp", "write failed", deferred_errno_);
   if (rows_ > kMaxMatBytes / sizeof(double)) {
-    throw OutputError(file_, fmt::format("{} rows do not fit a MAT v5 variable (at most {}); use --format h5", rows_,
-                                         kMaxMatBytes / sizeof(double)),
+    throw OutputError(file_,
+                      fmt::format("{} rows do not fit a MAT v5 variable (at most {}); use --format h5", rows_,
+                                  kMaxMatBytes / sizeof(double)),
                       EFBIG);
   }
   mat_t* mat = as_mat(mat_);
@@ -225,10 +229,10 @@ void MatTrajectoryWriter::end(const RunEnd& how) {
       }
     }
     size_t dims[2] = {rows_, 1};
-    write_var(mat,
-              Mat_VarCreate(columns_[c].c_str(), MAT_C_DOUBLE, MAT_T_DOUBLE, 2, dims, column.data(),
-                            MAT_F_DONT_COPY_DATA),
-              file_, columns_[c]);
+    write_var(
+        mat,
+        Mat_VarCreate(columns_[c].c_str(), MAT_C_DOUBLE, MAT_T_DOUBLE, 2, dims, column.data(), MAT_F_DONT_COPY_DATA),
+        file_, columns_[c]);
   }
   column = {};
   ::close(tmp_fd_);
@@ -259,7 +263,8 @@ void MatTrajectoryWriter::add_metrics(const Metrics& metrics) {
     if (s != nullptr) {
       for (std::size_t i = 0; i < names.size(); ++i) {
         Mat_VarSetStructFieldByName(
-            s, names[i], 0, Mat_VarCreate(nullptr, MAT_C_DOUBLE, MAT_T_DOUBLE, 2, dims, &values[i], MAT_F_DONT_COPY_DATA));
+            s, names[i], 0,
+            Mat_VarCreate(nullptr, MAT_C_DOUBLE, MAT_T_DOUBLE, 2, dims, &values[i], MAT_F_DONT_COPY_DATA));
       }
     }
     write_var(as_mat(mat), s, file_, "metrics");

@@ -21,9 +21,12 @@ std::string output_file_name(std::string_view stem, OutputFormat format) {
 
 std::unique_ptr<TrajectoryFile> open_trajectory_file(OutputFormat format, const std::filesystem::path& file) {
   switch (format) {
-    case OutputFormat::mat: return std::make_unique<MatTrajectoryWriter>(file);
-    case OutputFormat::h5: return std::make_unique<H5TrajectoryWriter>(file);
-    case OutputFormat::csv: break;
+    case OutputFormat::mat:
+      return std::make_unique<MatTrajectoryWriter>(file);
+    case OutputFormat::h5:
+      return std::make_unique<H5TrajectoryWriter>(file);
+    case OutputFormat::csv:
+      break;
   }
   return std::make_unique<CsvTrajectoryWriter>(file);
 }
@@ -56,9 +59,14 @@ std::string table_csv(const std::vector<TableColumn>& columns) {
 void write_table(OutputFormat format, const std::filesystem::path& file, const std::vector<TableColumn>& columns,
                  std::string_view incomplete) {
   switch (format) {
-    case OutputFormat::mat: write_mat_table(file, columns, incomplete); return;
-    case OutputFormat::h5: write_h5_table(file, columns, incomplete); return;
-    case OutputFormat::csv: break;
+    case OutputFormat::mat:
+      write_mat_table(file, columns, incomplete);
+      return;
+    case OutputFormat::h5:
+      write_h5_table(file, columns, incomplete);
+      return;
+    case OutputFormat::csv:
+      break;
   }
   throw OutputError(file, "write_table writes MAT and HDF5 only (CSV: table_csv)", EINVAL);
 }

@@ -52,7 +52,7 @@ class MatTrajectoryWriter final : public TrajectoryFile {
   std::vector<std::string> columns_;
   std::unique_ptr<detail::ColumnChunk> chunk_;
   std::size_t variables_ = 0;  // in the file, once end() has written it
-  std::size_t rows_ = 0;  // rows received; all but the last chunk's are in the temporary file
+  std::size_t rows_ = 0;       // rows received; all but the last chunk's are in the temporary file
 };
 
 // A table (sweep.mat): one variable per column, numbers as doubles, text as an n×1 cell of char;
