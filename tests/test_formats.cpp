@@ -72,24 +72,28 @@ struct MatFile {
 };
 
 TEST(ColumnUnit, EveryColumnOfEveryControllerHasItsSiUnit) {
-  EXPECT_EQ(column_unit("t_s"), "s");
-  EXPECT_EQ(column_unit("x_m"), "m");
-  EXPECT_EQ(column_unit("v_mps"), "m/s");
-  EXPECT_EQ(column_unit("a_hat_mps2"), "m/s^2");
-  EXPECT_EQ(column_unit("f_hat_mps3"), "m/s^3");
-  EXPECT_EQ(column_unit("p1_pa"), "Pa");
-  EXPECT_EQ(column_unit("u_v"), "V");
-  EXPECT_EQ(column_unit("load_torque_nm"), "N*m");
-  EXPECT_EQ(column_unit("integral_error_m_s"), "m*s");
-  EXPECT_EQ(column_unit("b_hat_n_m_s"), "N*m*s");
-  EXPECT_EQ(column_unit("faults_active"), "1");
-  EXPECT_EQ(column_unit("safety_tripped"), "1");
-  EXPECT_EQ(column_unit("my_signal"), "");
-  EXPECT_EQ(column_unit("_m"), "");                           // a suffix alone names nothing
-  EXPECT_EQ(column_unit("max_abs_s_mps_after_0p3s"), "m/s");  // metrics
-  EXPECT_EQ(column_unit("max_abs_error_after_0p3s_m"), "m");
-  EXPECT_EQ(column_unit("u_variation_v_per_s"), "V/s");
-  EXPECT_EQ(column_unit("saturated_fraction"), "");
+  // A suffix alone names nothing; metrics are in their column's unit, rates per second.
+  const std::pair<const char*, const char*> kCases[] = {
+      {"t_s", "s"},
+      {"x_m", "m"},
+      {"v_mps", "m/s"},
+      {"a_hat_mps2", "m/s^2"},
+      {"f_hat_mps3", "m/s^3"},
+      {"p1_pa", "Pa"},
+      {"u_v", "V"},
+      {"load_torque_nm", "N*m"},
+      {"integral_error_m_s", "m*s"},
+      {"b_hat_n_m_s", "N*m*s"},
+      {"faults_active", "1"},
+      {"safety_tripped", "1"},
+      {"my_signal", ""},
+      {"_m", ""},
+      {"max_abs_s_mps_after_0p3s", "m/s"},
+      {"max_abs_error_after_0p3s_m", "m"},
+      {"u_variation_v_per_s", "V/s"},
+      {"saturated_fraction", ""},
+  };
+  for (const auto& [name, unit] : kCases) EXPECT_EQ(column_unit(name), unit) << name;
   const Scenario sc = load_scenario(test::paper_scenario());
   for (const std::string& c : {std::string("pid"), std::string("dobapc"), std::string("adrc")}) {
     for (const std::string& name : trajectory_columns(*make_controller(sc, c))) {
@@ -145,26 +149,20 @@ TEST(MatWriter, ValuesRoundTripExactlyWithUnitsAndMetrics) {
 
 TEST(MatWriter, IncompleteRunIsMarkedAndEmptyRunHasEmptyColumns) {
   const test::TempDir dir;
-  {
-    MatTrajectoryWriter w(dir / "t.mat");
-    replay(awkward_table(3), w, {false, true, "interrupted by SIGINT\nat t = 0.002 s", 0.002});
-  }
-  {
-    MatFile f(dir / "t.mat");
-    EXPECT_EQ(mat_text(f.read("incomplete")), "interrupted by SIGINT at t = 0.002 s");
+  const auto expect = [&dir](const char* leaf, std::size_t rows, const RunEnd& how, const std::string& mark) {
+    {
+      MatTrajectoryWriter w(dir / leaf);
+      replay(awkward_table(rows), w, how);
+    }
+    MatFile f(dir / leaf);
+    EXPECT_EQ(mat_text(f.read("incomplete")), mark) << leaf;
     matvar_t* x = f.read("x_m");
-    ASSERT_NE(x, nullptr);
-    EXPECT_EQ(x->dims[0], 3u);
-  }
-  {
-    MatTrajectoryWriter w(dir / "empty.mat");
-    replay(awkward_table(0), w, {false, false, "", 0.0});
-  }
-  MatFile f(dir / "empty.mat");
-  EXPECT_EQ(mat_text(f.read("incomplete")), "stopped early");
-  matvar_t* x = f.read("x_m");
-  ASSERT_NE(x, nullptr);
-  EXPECT_EQ(x->dims[0], 0u);
+    ASSERT_NE(x, nullptr) << leaf;
+    EXPECT_EQ(x->dims[0], rows) << leaf;
+  };
+  expect("t.mat", 3, {false, true, "interrupted by SIGINT\nat t = 0.002 s", 0.002},
+         "interrupted by SIGINT at t = 0.002 s");
+  expect("empty.mat", 0, {false, false, "", 0.0}, "stopped early");
 }
 
 // H5 helpers: a dataset's values, a string attribute.
