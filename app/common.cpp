@@ -4,7 +4,6 @@
 #include <csignal>
 #include <fstream>
 #include <iostream>
-#include <map>
 
 #include <fmt/format.h>
 #include <fmt/ranges.h>
@@ -123,12 +122,11 @@ void add_progress_options(CLI::App* cmd) {
 }
 
 void add_format_option(CLI::App* cmd, OutputFormat& format) {
-  std::map<std::string, OutputFormat> choices;
-  for (const auto& [name, value] : output_format_names()) choices.emplace(name, value);
-  cmd->add_option("--format", format,
-                  "File format of the trajectory (and of a sweep's table): csv (default), mat (MATLAB v5: MATLAB, "
-                  "Octave, scipy.io.loadmat) or h5 (HDF5: h5py, MATLAB); metrics.json in every case (docs/formats.md)")
-      ->transform(CLI::CheckedTransformer(choices, CLI::ignore_case));
+  cmd->add_option_function<std::string>(
+         "--format", [&format](const std::string& name) { format = *enum_value(output_format_names(), name); },
+         "File format of the trajectory (and of a sweep's table): csv (default), mat (MATLAB v5: MATLAB, Octave, "
+         "scipy.io.loadmat) or h5 (HDF5: h5py, MATLAB); metrics.json in every case (docs/formats.md)")
+      ->check(CLI::IsMember(enum_names(output_format_names())));
 }
 
 OutputTransaction prepare_out_dir(const std::filesystem::path& dir, std::string_view kind) {
