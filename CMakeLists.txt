@@ -92,7 +92,7 @@ target_link_libraries(cats
           SUNDIALS::cvode_${CATS_SUNDIALS_KIND} SUNDIALS::nvecserial_${CATS_SUNDIALS_KIND}
           SUNDIALS::sunlinsoldense_${CATS_SUNDIALS_KIND} SUNDIALS::sunmatrixdense_${CATS_SUNDIALS_KIND})
 if(CATS_SELF_CONTAINED)
-  # matio and HDF5 (--format mat, h5) linked statically, with szip and zlib: Debian's shared libhdf5
+  # matio and HDF5 (--format mat, h5) linked statically into the executables, with szip and zlib: Debian's shared libhdf5
   # loads libcurl, OpenSSL, Kerberos and 30 more libraries, which took `cats --version` from 1.2 to
   # 5.6 ms (docs/formats.md); the static archive's objects need none of them.
   find_library(CATS_MATIO_STATIC NAMES libmatio.a REQUIRED)
@@ -100,9 +100,15 @@ if(CATS_SELF_CONTAINED)
   find_library(CATS_SZ_STATIC NAMES libsz.a REQUIRED)
   find_library(CATS_AEC_STATIC NAMES libaec.a REQUIRED)
   find_library(CATS_Z_STATIC NAMES libz.a REQUIRED)
+  # Into executables only: Debian's libmatio.a is not position-independent (mat73.o), so a shared
+  # object that links cats (the Python module) takes the shared libraries.
   target_include_directories(cats SYSTEM PRIVATE ${MATIO_INCLUDE_DIRS} ${HDF5_INCLUDE_DIRS})
-  target_link_libraries(cats PRIVATE ${CATS_MATIO_STATIC} ${CATS_HDF5_STATIC} ${CATS_SZ_STATIC} ${CATS_AEC_STATIC}
-                        ${CATS_Z_STATIC} ${CMAKE_DL_LIBS})
+  set(CATS_IS_EXE "$<STREQUAL:$<TARGET_PROPERTY:TYPE>,EXECUTABLE>")
+  foreach(lib ${CATS_MATIO_STATIC} ${CATS_HDF5_STATIC} ${CATS_SZ_STATIC} ${CATS_AEC_STATIC} ${CATS_Z_STATIC})
+    target_link_libraries(cats PRIVATE "$<${CATS_IS_EXE}:${lib}>")
+  endforeach()
+  target_link_libraries(cats PRIVATE ${CMAKE_DL_LIBS} "$<$<NOT:${CATS_IS_EXE}>:PkgConfig::MATIO>"
+                        "$<$<NOT:${CATS_IS_EXE}>:PkgConfig::HDF5>")
 else()
   target_link_libraries(cats PRIVATE PkgConfig::MATIO PkgConfig::HDF5)
 endif()
