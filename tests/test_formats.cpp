@@ -319,6 +319,55 @@ TEST(Formats, RowAllocatesNothing) {
   h5.end({});
 }
 
+// A table (sweep.mat, sweep.h5): numbers with NaN for empty cells, text, a key that is no MATLAB
+// name, units, and the incomplete mark of an interrupted sweep.
+TEST(Formats, TablesKeepNumbersTextUnitsAndTheIncompleteMark) {
+  const test::TempDir dir;
+  std::vector<TableColumn> table(3);
+  table[0] = {"pid.kp_v_per_m", false, "", {}, {}, {}};
+  table[1] = {"max_abs_error_m", true, "m", {}, {}, {}};
+  table[2] = {"error", false, "", {}, {}, {}};
+  add_text(table[0], "1000", "\"1000\"");
+  add_text(table[0], "2e3", "\"2e3\"");
+  add_number(table[1], 1.0 / 3.0, "0.3333333333333333");
+  add_number(table[1], std::numeric_limits<double>::quiet_NaN(), "");
+  add_text(table[2], "", "\"\"");
+  add_text(table[2], "diverged at t = 1 s", "\"diverged at t = 1 s\"");
+  EXPECT_EQ(table_csv(table),
+            "pid.kp_v_per_m,max_abs_error_m,error\n\"1000\",0.3333333333333333,\"\"\n\"2e3\",,"
+            "\"diverged at t = 1 s\"\n");
+  write_table(OutputFormat::mat, dir / "sweep.mat", table, "interrupted by SIGINT; 1 of 2 runs complete");
+  write_table(OutputFormat::h5, dir / "sweep.h5", table, "interrupted by SIGINT; 1 of 2 runs complete");
+  EXPECT_THROW(write_table(OutputFormat::csv, dir / "sweep.csv", table, ""), OutputError);
+  {
+    MatFile f(dir / "sweep.mat");
+    ASSERT_NE(f.mat, nullptr);
+    matvar_t* e = f.read("max_abs_error_m");
+    ASSERT_NE(e, nullptr);
+    ASSERT_EQ(e->dims[0], 2u);
+    EXPECT_TRUE(same_bits(static_cast<const double*>(e->data)[0], 1.0 / 3.0));
+    EXPECT_TRUE(std::isnan(static_cast<const double*>(e->data)[1]));
+    matvar_t* kp = f.read("pid_kp_v_per_m");
+    ASSERT_NE(kp, nullptr);
+    ASSERT_EQ(kp->class_type, MAT_C_CELL);
+    EXPECT_EQ(mat_text(Mat_VarGetCell(kp, 1)), "2e3");
+    EXPECT_EQ(mat_text(Mat_VarGetCell(f.read("columns"), 0)), "pid.kp_v_per_m");
+    EXPECT_EQ(mat_text(Mat_VarGetStructFieldByName(f.read("units"), "max_abs_error_m", 0)), "m");
+    EXPECT_EQ(mat_text(f.read("incomplete")), "interrupted by SIGINT; 1 of 2 runs complete");
+  }
+  const hid_t file = H5Fopen((dir / "sweep.h5").c_str(), H5F_ACC_RDONLY, H5P_DEFAULT);
+  ASSERT_GE(file, 0);
+  const std::vector<double> e = h5_column(file, "max_abs_error_m");
+  ASSERT_EQ(e.size(), 2u);
+  EXPECT_TRUE(same_bits(e[0], 1.0 / 3.0));
+  EXPECT_TRUE(std::isnan(e[1]));
+  const hid_t d = H5Dopen2(file, "max_abs_error_m", H5P_DEFAULT);
+  EXPECT_EQ(h5_string_attribute(d, "unit"), "m");
+  H5Dclose(d);
+  EXPECT_EQ(h5_string_attribute(file, "incomplete"), "interrupted by SIGINT; 1 of 2 runs complete");
+  H5Fclose(file);
+}
+
 // A whole run through run_into in each format: the file holds the run's rows and metrics.
 TEST(Formats, RunIntoWritesTheRunsRowsAndMetrics) {
   const test::TempDir dir;
