@@ -8,8 +8,8 @@
 //   metrics  (add_metrics) a struct with one double field per metric.
 // MAT v5 stores a variable whole, so the rows are streamed while the run goes into an unlinked
 // temporary file beside the MAT file, in column-major chunks of ColumnChunk::kRows rows; end()
-// reads back one column at a time and writes it (uncompressed: docs/formats.md). Memory: one column (8 bytes a
-// row) at end(), not the table. The header text is fixed (no date): reruns are byte-identical.
+// reads back one column at a time and writes it (uncompressed: docs/formats.md). Memory: one
+// column (8 bytes a row) at end(), not the table. The header text is fixed (no date): reruns are byte-identical.
 #include <cstddef>
 #include <filesystem>
 #include <memory>
