@@ -39,6 +39,9 @@ find_package(Threads REQUIRED)
 find_package(SUNDIALS 6 REQUIRED CONFIG)  # Debian libsundials-dev: CVODE for stiff plants (the rig)
 find_package(PkgConfig REQUIRED)
 pkg_check_modules(NLOPT REQUIRED IMPORTED_TARGET nlopt)  # Debian libnlopt-cxx-dev (nlopt.hpp): cats tune
+# --format mat and h5 (docs/formats.md): Debian libmatio-dev and libhdf5-dev (its serial build).
+pkg_check_modules(MATIO REQUIRED IMPORTED_TARGET matio)
+pkg_check_modules(HDF5 REQUIRED IMPORTED_TARGET hdf5-serial)
 
 function(cats_warnings target)
   target_compile_options(${target} PRIVATE -Wall -Wextra -Wpedantic -Wshadow -Wconversion
@@ -88,6 +91,27 @@ target_link_libraries(cats
   PRIVATE ${CATS_FMT} nlohmann_json::nlohmann_json Threads::Threads PkgConfig::NLOPT
           SUNDIALS::cvode_${CATS_SUNDIALS_KIND} SUNDIALS::nvecserial_${CATS_SUNDIALS_KIND}
           SUNDIALS::sunlinsoldense_${CATS_SUNDIALS_KIND} SUNDIALS::sunmatrixdense_${CATS_SUNDIALS_KIND})
+if(CATS_SELF_CONTAINED)
+  # matio and HDF5 (--format mat, h5) linked statically into the executables, with szip and zlib: Debian's shared libhdf5
+  # loads libcurl, OpenSSL, Kerberos and 30 more libraries, which took `cats --version` from 1.2 to
+  # 5.6 ms (docs/formats.md); the static archive's objects need none of them.
+  find_library(CATS_MATIO_STATIC NAMES libmatio.a REQUIRED)
+  find_library(CATS_HDF5_STATIC NAMES libhdf5.a PATHS ${HDF5_LIBRARY_DIRS} NO_DEFAULT_PATH REQUIRED)
+  find_library(CATS_SZ_STATIC NAMES libsz.a REQUIRED)
+  find_library(CATS_AEC_STATIC NAMES libaec.a REQUIRED)
+  find_library(CATS_Z_STATIC NAMES libz.a REQUIRED)
+  # Into executables only: Debian's libmatio.a is not position-independent (mat73.o), so a shared
+  # object that links cats (the Python module) takes the shared libraries.
+  target_include_directories(cats SYSTEM PRIVATE ${MATIO_INCLUDE_DIRS} ${HDF5_INCLUDE_DIRS})
+  set(CATS_IS_EXE "$<STREQUAL:$<TARGET_PROPERTY:TYPE>,EXECUTABLE>")
+  foreach(lib ${CATS_MATIO_STATIC} ${CATS_HDF5_STATIC} ${CATS_SZ_STATIC} ${CATS_AEC_STATIC} ${CATS_Z_STATIC})
+    target_link_libraries(cats PRIVATE "$<${CATS_IS_EXE}:${lib}>")
+  endforeach()
+  target_link_libraries(cats PRIVATE ${CMAKE_DL_LIBS} "$<$<NOT:${CATS_IS_EXE}>:PkgConfig::MATIO>"
+                        "$<$<NOT:${CATS_IS_EXE}>:PkgConfig::HDF5>")
+else()
+  target_link_libraries(cats PRIVATE PkgConfig::MATIO PkgConfig::HDF5)
+endif()
 if(CATS_SANITIZE OR CATS_SELF_CONTAINED)
   # Debian's toml++ is a shared library built without sanitizers: compile the parser into cats
   # (its header-only mode) so that ASan, UBSan and the fuzzer's coverage see it too, and so that

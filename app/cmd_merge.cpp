@@ -19,6 +19,7 @@ namespace {
 struct MergeOptions {
   std::vector<std::string> shards;
   std::string out;
+  OutputFormat format = OutputFormat::csv;  // of the merged table, whatever the shards' sweep.csv
 };
 
 struct ShardFolder {
@@ -200,7 +201,8 @@ void cmd_merge(const MergeOptions& o) {
 
   // The sweep as its shards ran it: the same options, the same scenario.
   const std::string where = (first.dir / kShardRecord).string();
-  const SweepOptions so = sweep_options_from_json(first.record["sweep"], where);
+  SweepOptions so = sweep_options_from_json(first.record["sweep"], where);
+  so.format = o.format;
   const SweepSpec spec = make_sweep_spec(so);
   if (const std::string hash = scenario_hash(spec); hash != first.record["sweep"]["scenario_hash"]) {
     throw ScenarioError(
@@ -242,6 +244,7 @@ void register_merge(CLI::App& app) {
                   "Output folder (default: results/<scenario name>/sweep, as "
                   "cats sweep); replaced as a whole, and "
                   "only if it is empty or a cats result");
+  add_format_option(cmd, o.format);
   cmd->callback([] { guarded([] { cmd_merge(o); }); });
 }
 

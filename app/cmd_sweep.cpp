@@ -1,7 +1,7 @@
 // cats sweep SCENARIO --set KEY=V1,V2,… [--set …] [--sample KEY=DIST --runs N [--seed S] [--lhs]] [--overlay FILE]
 //            [--controllers A,B] [--seeds N] [--jobs N]
 //            [--metric NAME] [--threshold VALUE] [--out DIR] [--max-runs N] [--allow-failures] [--no-figures]
-//            [--shard K/N]
+//            [--shard K/N] [--format csv|mat|h5]
 #include <cmath>
 #include <csignal>
 #include <fstream>
@@ -15,6 +15,7 @@
 #include <fmt/format.h>
 #include <fmt/ranges.h>
 
+#include "cats/io/csv_writer.hpp"
 #include "cats/io/results.hpp"
 #include "cats/scenario/scenario.hpp"
 #include "cats/sweep.hpp"
@@ -274,6 +275,10 @@ void write_shard(OutputTransaction& tx, const std::filesystem::path& dir, const 
 void cmd_sweep(const Options& o) {
   install_stop_handlers();
   if (!o.shard.empty()) (void)parse_shard(o.shard);  // before the sweep is checked: refused at once
+  if (!o.shard.empty() && o.format != OutputFormat::csv) {
+    throw ScenarioError("--format with --shard: a shard writes sweep.csv, which cats merge reads; give --format to "
+                        "cats merge instead");
+  }
   const SweepSpec spec = make_sweep_spec(o);
   const std::optional<SweepShard> shard = o.shard.empty() ? std::nullopt : std::optional(parse_shard(o.shard));
   const Scenario base = load_scenario(spec.scenario, {}, spec.overlays);
@@ -351,10 +356,20 @@ void write_sweep_result(OutputTransaction& tx, const std::filesystem::path& dir,
     failed += r.complete ? 0 : 1;
     spec_failed += r.ran && r.spec.pass ? 0 : 1;
   }
+  const std::string table_file = output_file_name("sweep", o.format);
   tx.write([&] {
-    write_file(tx.dir() / "sweep.csv", csv);
+    if (o.format == OutputFormat::csv) {
+      write_file(tx.dir() / table_file, csv);
+    } else {  // the same table, its incomplete mark the CSV's last line's text
+      std::string incomplete;
+      if (const auto at = csv.rfind(kIncompleteMarker); stop != 0 && at != std::string::npos) {
+        incomplete = csv.substr(at + kIncompleteMarker.size() + 1);
+        if (!incomplete.empty() && incomplete.back() == '\n') incomplete.pop_back();
+      }
+      write_table(o.format, tx.dir() / table_file, sweep_table(spec, rows), incomplete);
+    }
     if (stop != 0) {
-      std::cerr << "cats: plot not drawn: interrupted; sweep.csv is marked incomplete\n";
+      std::cerr << fmt::format("cats: plot not drawn: interrupted; {} is marked incomplete\n", table_file);
       return;
     }
     const FigureReport plot = spec.monte_carlo.active()
@@ -367,7 +382,7 @@ void write_sweep_result(OutputTransaction& tx, const std::filesystem::path& dir,
       throw std::runtime_error(fmt::format("plot not drawn, {} is left as it was: {} (--no-figures writes the data "
                                            "without it)", dir.string(), plot.message));
     } else if (plot.status == FigureStatus::no_gnuplot) {
-      std::cerr << fmt::format("cats: warning: plot not drawn: {}; sweep.csv is complete\n", plot.message);
+      std::cerr << fmt::format("cats: warning: plot not drawn: {}; {} is complete\n", plot.message, table_file);
     }
   });
   tx.commit();
@@ -375,12 +390,12 @@ void write_sweep_result(OutputTransaction& tx, const std::filesystem::path& dir,
                            rows.size(), rows.size() - failed, failed, rows.size() - spec_failed, spec_failed,
                            dir.string());
   if (failed > 0 && !o.allow_failures) {
-    std::cerr << fmt::format("cats: {} of {} runs failed (their errors are in sweep.csv); exit status {} "
-                             "(--allow-failures: 0)\n", failed, rows.size(), kExitDiverged);
+    std::cerr << fmt::format("cats: {} of {} runs failed (their errors are in {}); exit status {} "
+                             "(--allow-failures: 0)\n", failed, rows.size(), table_file, kExitDiverged);
     exit_status() = kExitDiverged;
   } else if (spec_failed > 0 && o.require_pass && stop == 0) {
-    std::cerr << fmt::format("cats: {} of {} runs fail the spec (sweep.csv: spec_violations); exit status {} "
-                             "(--require-pass)\n", spec_failed, rows.size(), kExitSpecFailed);
+    std::cerr << fmt::format("cats: {} of {} runs fail the spec ({}: spec_violations); exit status {} "
+                             "(--require-pass)\n", spec_failed, rows.size(), table_file, kExitSpecFailed);
     exit_status() = kExitSpecFailed;
   }
 }
@@ -509,6 +524,7 @@ void register_sweep(CLI::App& app) {
                   "Run only shard K of N: the rows i with i mod N = K-1; writes that share of sweep.csv and "
                   "shard.json, for cats merge (docs/slurm.md; default --out: "
                   "results/<scenario name>/sweep-shard-K-of-N)");
+  add_format_option(cmd, o.format);
   add_progress_options(cmd);
   cmd->callback([] { guarded([] { cmd_sweep(o); }); });
 }

@@ -11,6 +11,7 @@
 #include <vector>
 
 #include "cats/io/output.hpp"
+#include "cats/io/trajectory_file.hpp"
 #include "cats/sweep.hpp"
 
 namespace cats::cli {
@@ -35,6 +36,7 @@ struct SweepOptions {
   std::uint64_t sample_seed = 1;
   bool lhs = false;
   std::string shard;  // --shard K/N, empty: every row
+  OutputFormat format = OutputFormat::csv;  // --format: sweep.csv, sweep.mat or sweep.h5
 };
 
 // The sweep the options define, checked whole before anything runs
@@ -42,7 +44,7 @@ struct SweepOptions {
 // ScenarioError.
 [[nodiscard]] SweepSpec make_sweep_spec(const SweepOptions& o);
 
-// Writes sweep.csv (the text csv), summary.md and the plot into tx (not when
+// Writes sweep.csv (the text csv; sweep.mat or sweep.h5 of the same rows for o.format), summary.md and the plot into tx (not when
 // stop, the signal that interrupted the runs, is not 0), commits tx, prints the
 // closing line and sets the exit status for failed runs (3) or runs failing the
 // spec (5, --require-pass). What cats sweep writes, and cats merge.

@@ -21,7 +21,8 @@ PACKAGES=(build-essential cmake pkg-config
           clang libclang-rt-14-dev libminizip-dev libxml2-dev libmodbus-dev
           python3-numpy python3-scipy linux-perf valgrind time gcc-arm-none-eabi
           pybind11-dev python3-dev python3-pandas python3-pytest python3-matplotlib
-          libcpp-httplib-dev chromium slurm-wlm munge)
+          libcpp-httplib-dev chromium slurm-wlm munge
+          libmatio-dev libhdf5-dev python3-h5py)
 # Debian's nodejs and npm, unless a node and npm are already there (e.g. a nodejs package that
 # bundles npm, which Debian's npm would conflict with).
 if ! command -v node >/dev/null || ! command -v npm >/dev/null; then PACKAGES+=(nodejs npm); fi

@@ -509,4 +509,64 @@ std::string sweep_csv(const SweepSpec& spec, const std::vector<SweepRow>& rows) 
   return text;
 }
 
+std::vector<TableColumn> sweep_table(const SweepSpec& spec, const std::vector<SweepRow>& rows) {
+  // The columns of sweep.csv (SweepCsv), as typed columns for sweep.mat and sweep.h5.
+  const std::vector<std::string> metrics = SweepCsv(spec).metrics();
+  std::vector<TableColumn> cols;
+  // A metric's or a time's unit is its name's suffix (columns.hpp); a swept or drawn key's is left
+  // empty (kp_v_per_m ends in _m but is V/m: `cats list` has each key's unit).
+  const auto column = [&cols](std::string name, bool numeric, bool unit_from_name = false) {
+    std::string unit = unit_from_name ? column_unit(name) : std::string();
+    cols.push_back({std::move(name), numeric, std::move(unit), {}, {}, {}});
+    return cols.size() - 1;
+  };
+  const std::size_t first_axis = cols.size();
+  for (const auto& axis : spec.axes) (void)column(axis.key, false);
+  const std::size_t draw = spec.monte_carlo.active() ? column("draw", true) : 0;
+  const std::size_t first_drawn = cols.size();
+  for (const auto& s : spec.monte_carlo.keys) (void)column(s.key, true);
+  const std::size_t seed = column("seed", true), controller = column("controller", false),
+                    complete = column("complete", true), error = column("error", false),
+                    end_time = column("end_time_s", true, true), steps = column("integrator_steps", true);
+  const std::size_t first_metric = cols.size();
+  for (const auto& m : metrics) (void)column(m, true, true);
+  const std::size_t spec_pass = column("spec_pass", true), spec_violation = column("spec_violation", true),
+                    spec_violations = column("spec_violations", false), wall_time = column("wall_time_s", true, true);
+  constexpr double kNone = std::numeric_limits<double>::quiet_NaN();
+  const auto boolean = [](bool b) { return std::string(b ? "true" : "false"); };
+  for (const SweepRow& row : rows) {
+    for (std::size_t a = 0; a < row.values.size(); ++a) {
+      const std::string& v = row.values[a];
+      add_text(cols[first_axis + a], v, v.empty() ? std::string() : csv_quote(v));
+    }
+    if (spec.monte_carlo.active()) add_number(cols[draw], static_cast<double>(row.draw), fmt::format("{}", row.draw));
+    for (std::size_t k = 0; k < row.drawn.size(); ++k) {
+      const double v = row.drawn[k];
+      add_number(cols[first_drawn + k], v, std::isnan(v) ? std::string() : fmt::format("{}", v));
+    }
+    add_number(cols[seed], static_cast<double>(row.seed), fmt::format("{}", row.seed));
+    add_text(cols[controller], row.controller, row.controller);
+    add_number(cols[complete], row.complete ? 1.0 : 0.0, boolean(row.complete));
+    add_text(cols[error], row.error, csv_quote(row.error));
+    add_number(cols[end_time], row.ran ? row.end_time_s : kNone, row.ran ? fmt::format("{}", row.end_time_s) : "");
+    add_number(cols[steps], row.ran ? static_cast<double>(row.steps) : kNone, row.ran ? fmt::format("{}", row.steps) : "");
+    for (std::size_t m = 0; m < metrics.size(); ++m) {
+      const auto it = std::find_if(row.metrics.begin(), row.metrics.end(),
+                                   [&](const auto& kv) { return kv.first == metrics[m]; });
+      if (it != row.metrics.end()) {
+        add_number(cols[first_metric + m], it->second, fmt::format("{}", it->second));
+      } else {
+        add_number(cols[first_metric + m], kNone, "");
+      }
+    }
+    const std::string violated = row.ran ? violated_keys(row.spec, ";") : std::string();
+    add_number(cols[spec_pass], row.ran ? (row.spec.pass ? 1.0 : 0.0) : kNone, row.ran ? boolean(row.spec.pass) : "");
+    add_number(cols[spec_violation], row.ran ? row.spec.violation : kNone,
+               row.ran ? fmt::format("{}", row.spec.violation) : "");
+    add_text(cols[spec_violations], violated, row.ran ? csv_quote(violated) : "");
+    add_number(cols[wall_time], row.ran ? row.wall_time_s : kNone, row.ran ? fmt::format("{}", row.wall_time_s) : "");
+  }
+  return cols;
+}
+
 }  // namespace cats

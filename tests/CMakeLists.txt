@@ -46,12 +46,35 @@ foreach(src ${CATS_TEST_SOURCES})
     target_link_libraries(${name} PRIVATE PkgConfig::CPPHTTPLIB nlohmann_json::nlohmann_json)
     add_dependencies(${name} cats_serve)
   endif()
+  if(name STREQUAL "test_formats")
+    # Reads the files back with matio and libhdf5: the static ones cats carries when self-contained.
+    if(CATS_SELF_CONTAINED)
+      target_include_directories(${name} SYSTEM PRIVATE ${MATIO_INCLUDE_DIRS} ${HDF5_INCLUDE_DIRS})
+    else()
+      target_link_libraries(${name} PRIVATE PkgConfig::MATIO PkgConfig::HDF5)
+    endif()
+  endif()
   if(name STREQUAL "test_stream")
     target_link_libraries(${name} PRIVATE fmt::fmt)  # fmt's runtime "{}" as the reference text
   endif()
   cats_warnings(${name})
   gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 600)
 endforeach()
+
+# --format mat and h5 read by scipy.io.loadmat and h5py against the CSV of the same run, and a
+# 10^6-row MAT file written in bounded memory (docs/formats.md; about 3 s). The memory check
+# (--long) is left out of the sanitizer build, whose shadow memory and quarantine are no measure.
+if(TARGET cats_cli)
+  if(CATS_SANITIZE)
+    set(CATS_FORMATS_LONG)
+  else()
+    set(CATS_FORMATS_LONG --long 1000)
+  endif()
+  add_test(NAME formats_python
+    COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/formats/check_formats.py $<TARGET_FILE:cats_cli>
+            ${PROJECT_SOURCE_DIR}/scenarios ${CMAKE_CURRENT_BINARY_DIR}/formats_work ${CATS_FORMATS_LONG})
+  set_tests_properties(formats_python PROPERTIES TIMEOUT 600)
+endif()
 
 # cats_embedded builds freestanding (no hosted library, C99 and C++ with -fno-exceptions
 # -fno-rtti) for x86-64, and for Cortex-M4F/R5 when Debian's gcc-arm-none-eabi is installed

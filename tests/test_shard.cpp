@@ -357,5 +357,31 @@ TEST(Merge, AnInvalidShardIsRefusedBeforeAnythingRuns) {
   EXPECT_NE(o.out.find("not a folder of cats sweep --shard"), std::string::npos) << o.out;
 }
 
+
+// The merged table in the format asked of cats merge; a shard itself is always sweep.csv.
+TEST(Merge, WritesTheFormatAskedOfItAndAShardRefusesAnother) {
+  if (std::string(CATS_CLI).empty()) GTEST_SKIP() << "the cats CLI is not built";
+  const test::TempDir tmp;
+  const auto refused = cats(fmt::format("sweep {} --no-figures --shard 1/2 --format mat --out {}", kSweep,
+                                        (tmp / "m").string()));
+  EXPECT_EQ(refused.status, 2) << refused.out;
+  EXPECT_NE(refused.out.find("give --format to cats merge"), std::string::npos) << refused.out;
+  EXPECT_FALSE(fs::exists(tmp / "m"));
+  std::string dirs;
+  for (int k = 1; k <= 2; ++k) {
+    const fs::path d = tmp / fmt::format("s{}", k);
+    const auto o = cats(fmt::format("sweep {} --no-figures --shard {}/2 --out {}", kSweep, k, d.string()));
+    ASSERT_EQ(o.status, 0) << o.out;
+    dirs += d.string() + " ";
+  }
+  const auto one = cats("sweep " + kSweep + " --no-figures --format h5 --out " + (tmp / "one").string());
+  ASSERT_EQ(one.status, 0) << one.out;
+  const auto m = cats("merge " + dirs + "--format h5 --out " + (tmp / "merged").string());
+  ASSERT_EQ(m.status, 0) << m.out;
+  EXPECT_TRUE(fs::exists(tmp / "merged" / "sweep.h5"));
+  EXPECT_FALSE(fs::exists(tmp / "merged" / "sweep.csv"));
+  EXPECT_EQ(test::read_text(tmp / "merged" / "summary.md"), test::read_text(tmp / "one" / "summary.md"));
+}
+
 }  // namespace
 }  // namespace cats
