@@ -38,7 +38,7 @@ struct Scenario;
 // The virtual torque sensor's gains. Model and bounds are dobapc's (its [dobapc] section).
 struct TorqueObserverParams {
   double alpha = 2000.0;                       // 1/s, eq. (9)
-  double beta1 = 0.0;                          // eq. (11); 0: critically damped for the period (critical_beta1)
+  double beta1 = 0.0;  // eq. (11); 0: critically damped for the period (critical_beta1): our assumption, not Table 2's
   double beta2 = 0.0;                          // eq. (11), B̂'s adaptation
   double t_min_nm = -1e300, t_max_nm = 1e300;  // eq. (12)
   ReducedParams model;
