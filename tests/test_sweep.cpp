@@ -111,6 +111,30 @@ TEST(Sweep, ARunThatFailsIsARowWithItsError) {
   EXPECT_NE(csv.find("diverged"), std::string::npos);
 }
 
+// sweep.csv has two writers, SweepCsv (which cats merge reads back) and sweep_table (the columns
+// of sweep.mat and sweep.h5): as CSV the table is sweep.csv byte for byte, for a refused row, a
+// diverged one, two controllers with different metrics and Monte Carlo draws.
+TEST(Sweep, TheTableOfMatAndH5IsSweepCsvByteForByte) {
+  SweepSpec grid;
+  grid.scenario = CATS_SOURCE_DIR "/scenarios/paper.toml";
+  grid.axes = {parse_sweep_axis("scenario.duration_s=0.5"), parse_sweep_axis("control.mode=sampled"),
+               parse_sweep_axis("control.sample_period_s=-1e-3,2e-3"), parse_sweep_axis("dobapc.discretisation=euler")};
+  grid.controllers = {"pid", "dobapc"};
+  validate_sweep(grid);
+  SweepSpec mc;
+  mc.scenario = CATS_SOURCE_DIR "/scenarios/paper.toml";
+  mc.axes = {parse_sweep_axis("scenario.duration_s=0.4")};
+  mc.monte_carlo.keys = {parse_sampled_key("plant.inertia_kg_m2=uniform(1.96e6,2.94e6)")};
+  mc.monte_carlo.runs = 3;
+  mc.controllers = {"pid", "dobapc"};
+  validate_sweep(mc);
+  for (const SweepSpec* spec : {&grid, &mc}) {
+    const auto rows = run_sweep(*spec, 2);
+    ASSERT_GE(rows.size(), 4u);
+    EXPECT_EQ(table_csv(sweep_table(*spec, rows)), sweep_csv(*spec, rows));
+  }
+}
+
 TEST(Sweep, InvalidInputExitsTwoAndWritesNothing) {
   if (std::string(CATS_CLI).empty()) GTEST_SKIP() << "the cats CLI is not built";
   const std::string paper = std::string(CATS_SOURCE_DIR) + "/scenarios/paper.toml";
